@@ -1,0 +1,56 @@
+//! Files a run writes: summary.json, profiles and the final particle state as CSV.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use sph_core::{AnySimulation, Case, Summary};
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
+}
+
+/// Writes summary.json, `case.toml` (the case as run), `profile_t<time>.csv` at each reference
+/// time, `particles.csv` (final state) and, with a background grid, its time-averaged profile.
+pub fn write_all(dir: &Path, case: &Case, sim: &AnySimulation, summary: &Summary) -> Result<()> {
+    write(&dir.join("summary.json"), &serde_json::to_string_pretty(summary)?)?;
+    write(&dir.join("case.toml"), &toml_text(case)?)?;
+    for profile in sim.profiles() {
+        let mut csv = String::from("y,u_sph,u_exact,particles\n");
+        for r in &profile.rows {
+            writeln!(csv, "{:.9e},{:.9e},{:.9e},{}", r.y, r.u_sph, r.u_exact, r.particles)?;
+        }
+        write(&dir.join(format!("profile_t{}.csv", profile.time)), &csv)?;
+    }
+    if let Some(rows) = sim.averaged_profile(true) {
+        let mut csv = String::from("y,u,rho,p,particles_per_sample\n");
+        for r in rows {
+            writeln!(csv, "{:.9e},{:.9e},{:.9e},{:.9e},{}", r.coord, r.u, r.rho, r.p, r.count)?;
+        }
+        write(&dir.join("profile_time_average.csv"), &csv)?;
+    }
+    let f = sim.fields();
+    let d = f.dimension;
+    let axes = ["x", "y", "z"];
+    let mut csv = String::new();
+    let names: Vec<String> = axes[..d]
+        .iter()
+        .map(|a| a.to_string())
+        .chain(axes[..d].iter().map(|a| format!("v{a}")))
+        .collect();
+    writeln!(csv, "{},rho,p,kind", names.join(","))?;
+    for i in 0..f.density.len() {
+        for k in 0..d {
+            write!(csv, "{:.9e},", f.positions[i * d + k])?;
+        }
+        for k in 0..d {
+            write!(csv, "{:.9e},", f.velocities[i * d + k])?;
+        }
+        writeln!(csv, "{:.9e},{:.9e},{}", f.density[i], f.pressure[i], f.kind[i])?;
+    }
+    write(&dir.join("particles.csv"), &csv)
+}
+
+fn toml_text(case: &Case) -> Result<String> {
+    toml::to_string(case).context("cannot write the case back as TOML")
+}

@@ -1,0 +1,264 @@
+//! The background grid of section 2.6: per-cell space averages of the fluid particles'
+//! velocity, density and pressure at each step, and their time averages from a start time on.
+
+use serde::Serialize;
+
+use crate::particles::{Kind, Particles, Vector};
+
+/// Averages of one cell.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct CellAverage {
+    pub count: f64,
+    pub u: [f64; 3],
+    pub rho: f64,
+    pub p: f64,
+}
+
+/// One row of a profile along an axis: the average over all cells at one coordinate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ProfilePoint {
+    /// Cell centre along the profile's axis.
+    pub coord: f64,
+    /// Mean of the particles' velocity component along axis 0.
+    pub u: f64,
+    pub rho: f64,
+    pub p: f64,
+    /// Particles that contributed (per sample, for a time average: mean per sample).
+    pub count: f64,
+}
+
+/// A uniform grid of cells over `[lo, hi]`.
+#[derive(Clone, Debug)]
+pub struct BackgroundGrid<const D: usize> {
+    lo: Vector<D>,
+    cell: f64,
+    dims: [usize; D],
+    space: Vec<CellAverage>,
+    time_sum: Vec<CellAverage>,
+    samples: u64,
+    /// Time from which space averages are summed into time averages.
+    pub t_start: f64,
+}
+
+impl<const D: usize> BackgroundGrid<D> {
+    /// Cells of edge `cell` covering `[lo, hi]` (the last cell along an axis may stick out).
+    pub fn new(lo: Vector<D>, hi: Vector<D>, cell: f64, t_start: f64) -> Self {
+        let mut dims = [1; D];
+        for k in 0..D {
+            dims[k] = (((hi[k] - lo[k]) / cell - 1e-9).ceil() as usize).max(1);
+        }
+        let n = dims.iter().product();
+        Self {
+            lo,
+            cell,
+            dims,
+            space: vec![CellAverage::default(); n],
+            time_sum: vec![CellAverage::default(); n],
+            samples: 0,
+            t_start,
+        }
+    }
+
+    /// Number of cells along each axis.
+    pub fn dims(&self) -> [usize; D] {
+        self.dims
+    }
+
+    /// Edge length of a cell.
+    pub fn cell_size(&self) -> f64 {
+        self.cell
+    }
+
+    /// The centre of the cell with coordinates `c`.
+    pub fn centre(&self, c: &[usize; D]) -> Vector<D> {
+        let mut x = self.lo;
+        for k in 0..D {
+            x[k] += (c[k] as f64 + 0.5) * self.cell;
+        }
+        x
+    }
+
+    fn index(&self, x: &Vector<D>) -> Option<usize> {
+        let mut idx = 0;
+        for k in (0..D).rev() {
+            let f = ((x[k] - self.lo[k]) / self.cell).floor();
+            if f < 0.0 || f >= self.dims[k] as f64 {
+                return None;
+            }
+            idx = idx * self.dims[k] + f as usize;
+        }
+        Some(idx)
+    }
+
+    fn coords(&self, mut idx: usize) -> [usize; D] {
+        let mut c = [0; D];
+        for (ck, n) in c.iter_mut().zip(self.dims) {
+            *ck = idx % n;
+            idx /= n;
+        }
+        c
+    }
+
+    /// Space averages of the fluid particles now; summed into the time averages if `t ≥ t_start`.
+    pub fn sample(&mut self, particles: &Particles<D>, t: f64) {
+        self.space.iter_mut().for_each(|c| *c = CellAverage::default());
+        for i in 0..particles.len() {
+            if particles.kind[i] != Kind::Fluid {
+                continue;
+            }
+            if let Some(c) = self.index(&particles.pos[i]) {
+                let cell = &mut self.space[c];
+                cell.count += 1.0;
+                for k in 0..D.min(3) {
+                    cell.u[k] += particles.vel[i][k];
+                }
+                cell.rho += particles.rho[i];
+                cell.p += particles.p[i];
+            }
+        }
+        for cell in &mut self.space {
+            if cell.count > 0.0 {
+                let inv = 1.0 / cell.count;
+                cell.u.iter_mut().for_each(|u| *u *= inv);
+                cell.rho *= inv;
+                cell.p *= inv;
+            }
+        }
+        if t >= self.t_start {
+            for (sum, cell) in self.time_sum.iter_mut().zip(&self.space) {
+                sum.count += cell.count;
+                for k in 0..3 {
+                    sum.u[k] += cell.u[k];
+                }
+                sum.rho += cell.rho;
+                sum.p += cell.p;
+            }
+            self.samples += 1;
+        }
+    }
+
+    /// Number of samples in the time averages.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// The latest space averages, cell by cell (axis 0 fastest), with their centres.
+    pub fn space_averages(&self) -> Vec<(Vector<D>, CellAverage)> {
+        self.cells(&self.space, 1.0)
+    }
+
+    /// The time averages, cell by cell (empty before the first sample).
+    pub fn time_averages(&self) -> Vec<(Vector<D>, CellAverage)> {
+        if self.samples == 0 {
+            return Vec::new();
+        }
+        self.cells(&self.time_sum, 1.0 / self.samples as f64)
+    }
+
+    fn cells(&self, data: &[CellAverage], scale: f64) -> Vec<(Vector<D>, CellAverage)> {
+        data.iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let avg = CellAverage {
+                    count: c.count * scale,
+                    u: c.u.map(|u| u * scale),
+                    rho: c.rho * scale,
+                    p: c.p * scale,
+                };
+                (self.centre(&self.coords(i)), avg)
+            })
+            .collect()
+    }
+
+    /// A profile along `axis` of the latest space averages (or the time averages), each row the
+    /// mean over the non-empty cells at that coordinate.
+    pub fn profile(&self, axis: usize, time_average: bool) -> Vec<ProfilePoint> {
+        let cells = if time_average {
+            self.time_averages()
+        } else {
+            self.space_averages()
+        };
+        let n = self.dims[axis];
+        let mut rows = vec![(0.0, 0.0, 0.0, 0.0, 0usize); n];
+        for (i, (_, c)) in cells.iter().enumerate() {
+            if c.count > 0.0 {
+                let r = &mut rows[self.coords(i)[axis]];
+                r.0 += c.u[0];
+                r.1 += c.rho;
+                r.2 += c.p;
+                r.3 += c.count;
+                r.4 += 1;
+            }
+        }
+        rows.iter()
+            .enumerate()
+            .filter(|(_, r)| r.4 > 0)
+            .map(|(j, r)| {
+                let m = r.4 as f64;
+                ProfilePoint {
+                    coord: self.lo[axis] + (j as f64 + 0.5) * self.cell,
+                    u: r.0 / m,
+                    rho: r.1 / m,
+                    p: r.2 / m,
+                    count: r.3,
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::particles::NO_PLANE;
+
+    #[test]
+    fn averages_per_cell_in_space_and_time() {
+        let mut p = Particles::<2>::default();
+        // two particles in cell (0, 0), one in cell (1, 1), a wall particle ignored
+        p.push(
+            Kind::Fluid,
+            Vector::<2>::new(0.1, 0.1),
+            Vector::<2>::new(1.0, 0.0),
+            1000.0,
+            1.0,
+            NO_PLANE,
+        );
+        p.push(
+            Kind::Fluid,
+            Vector::<2>::new(0.3, 0.4),
+            Vector::<2>::new(3.0, 2.0),
+            1002.0,
+            1.0,
+            NO_PLANE,
+        );
+        p.push(
+            Kind::Fluid,
+            Vector::<2>::new(0.7, 0.9),
+            Vector::<2>::new(5.0, 0.0),
+            1000.0,
+            1.0,
+            NO_PLANE,
+        );
+        p.push(Kind::Wall, Vector::<2>::new(0.2, 0.2), Vector::<2>::new(9.0, 9.0), 1000.0, 1.0, 0);
+        let mut g = BackgroundGrid::new(Vector::zeros(), Vector::<2>::new(1.0, 1.0), 0.5, 1.0);
+        g.sample(&p, 0.5);
+        assert_eq!(g.samples(), 0);
+        let cells = g.space_averages();
+        assert_eq!(cells[0].1.count, 2.0);
+        assert_eq!(cells[0].1.u[0], 2.0);
+        assert_eq!(cells[0].1.u[1], 1.0);
+        assert_eq!(cells[0].1.rho, 1001.0);
+        assert_eq!(cells[3].1.u[0], 5.0);
+        assert_eq!(cells[1].1.count, 0.0);
+        let prof = g.profile(1, false);
+        assert_eq!(prof.len(), 2);
+        assert!((prof[0].coord - 0.25).abs() < 1e-15 && prof[0].u == 2.0);
+        p.vel[2][0] = 7.0;
+        g.sample(&p, 1.0);
+        g.sample(&p, 2.0);
+        assert_eq!(g.samples(), 2);
+        assert_eq!(g.time_averages()[3].1.u[0], 7.0);
+        assert_eq!(g.profile(1, true)[1].u, 7.0);
+    }
+}

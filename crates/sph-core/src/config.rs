@@ -1,0 +1,491 @@
+//! The case format: serde types as close to the TOML file as possible. Every table rejects
+//! keys it does not know. [`Case::validate`] checks ranges; the scene builder turns a checked
+//! case into objects.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// A whole case file.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Name used in outputs (default: the file's stem).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Number of space dimensions: 2 or 3.
+    #[serde(default = "default_dimension")]
+    pub dimension: usize,
+    pub fluid: Fluid,
+    pub geometry: Geometry,
+    pub particles: ParticleSpacing,
+    #[serde(default)]
+    pub forces: Forces,
+    pub walls: Walls,
+    pub time: Time,
+    /// Compare with an analytic solution at given times.
+    #[serde(default)]
+    pub reference: Option<Reference>,
+    /// The background grid of space and time averages.
+    #[serde(default)]
+    pub averaging: Option<Averaging>,
+    #[serde(default)]
+    pub stabilisation: Stabilisation,
+}
+
+/// `[stabilisation]`: terms that keep violent flows clean; each 0 (the default) leaves it out.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stabilisation {
+    /// α of Monaghan's artificial viscosity.
+    #[serde(default)]
+    pub artificial_viscosity: f64,
+    /// δ of Molteni & Colagrossi's density diffusion.
+    #[serde(default)]
+    pub density_diffusion: f64,
+}
+
+fn default_dimension() -> usize {
+    2
+}
+
+/// `[fluid]`: material constants and the equation of state.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    /// Rest density ρ₀ (kg/m³).
+    pub density: f64,
+    /// Kinematic viscosity ν (m²/s); 0 leaves the laminar viscous term out.
+    #[serde(default)]
+    pub viscosity: f64,
+    /// Artificial sound speed c₀ (m/s). Give this or `max_speed`.
+    #[serde(default)]
+    pub sound_speed: Option<f64>,
+    /// Expected maximum flow speed (m/s): c₀ = 10 × max_speed.
+    #[serde(default)]
+    pub max_speed: Option<f64>,
+    /// Tait exponent γ (default 7).
+    #[serde(default = "default_gamma")]
+    pub gamma: f64,
+    /// The laminar viscous term: "morris" (Morris et al. 1997; default), "monaghan" (eq. 10 with
+    /// the coefficient that reproduces ν on the particle lattice) or "monaghan_continuum" (eq. 10
+    /// with the continuum coefficient K = 2(d+2)).
+    #[serde(default)]
+    pub viscous_term: ViscousTerm,
+}
+
+/// The laminar viscous term.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ViscousTerm {
+    Monaghan,
+    MonaghanContinuum,
+    #[default]
+    Morris,
+}
+
+fn default_gamma() -> f64 {
+    7.0
+}
+
+/// `[geometry]`: where the fluid and the walls are.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Geometry {
+    /// Fluid between two plates at y = 0 and y = `width`, periodic along x (and z in 3D).
+    Channel {
+        /// Plate separation L (m); a whole number of spacings.
+        width: f64,
+        /// Periodic length along x (m), rounded to whole spacings (default 12 spacings).
+        #[serde(default)]
+        length: Option<f64>,
+        /// Periodic depth along z in 3D (m) (default: as `length`).
+        #[serde(default)]
+        depth: Option<f64>,
+        /// x-velocity of the upper plate (m/s), started at t = 0 (Couette flow).
+        #[serde(default)]
+        top_wall_velocity: f64,
+    },
+}
+
+/// `[particles]`: resolution.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpacing {
+    /// Initial particle spacing Δx (m).
+    pub spacing: f64,
+    /// Smoothing length over spacing, h/Δx (default 1.2: support 2.5h = 3Δx).
+    #[serde(default = "default_smoothing_ratio")]
+    pub smoothing_ratio: f64,
+}
+
+fn default_smoothing_ratio() -> f64 {
+    1.2
+}
+
+/// `[forces]`: body forces per unit mass (m/s²), one component per dimension.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Forces {
+    /// A driving body force (the F of Poiseuille flow).
+    #[serde(default)]
+    pub body: Option<Vec<f64>>,
+    /// Gravity.
+    #[serde(default)]
+    pub gravity: Option<Vec<f64>>,
+}
+
+/// `[walls]`: the wall treatment (paper section 2.5).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Walls {
+    /// Layers of fixed wall particles whose density follows the continuity equation.
+    FixedParticles {
+        /// Number of layers (default: enough to fill the kernel support).
+        #[serde(default)]
+        layers: Option<usize>,
+        /// Velocity the viscous term sees at wall particles: "morris" (extrapolated through the
+        /// wall, Morris et al. 1997; default) or "wall" (the wall's own velocity).
+        #[serde(default)]
+        no_slip: NoSlipModel,
+        /// Upper bound of Morris's extrapolation factor β (default 6: exact on the initial lattice).
+        #[serde(default = "default_beta_max")]
+        beta_max: f64,
+    },
+    /// Mirror (ghost) particles, rebuilt from the fluid at each evaluation.
+    Mirror {
+        /// Free slip, as the paper describes (the viscous term sees the image's velocity, whose
+        /// normal component is reversed); default false: no slip (the viscous term sees the
+        /// velocity relative to the wall reversed).
+        #[serde(default)]
+        free_slip: bool,
+    },
+    /// Lennard-Jones repulsion from points on the walls (eq. 12).
+    LennardJones {
+        /// D (m²/s²) (default (c₀/10)², the square of the expected maximum speed).
+        #[serde(default)]
+        strength: Option<f64>,
+        /// r₀ (m) (default half a spacing: no force on the initial lattice).
+        #[serde(default)]
+        r0: Option<f64>,
+        /// Exponent p₁ (default 12).
+        #[serde(default = "default_p1")]
+        p1: i32,
+        /// Exponent p₂ (default 4).
+        #[serde(default = "default_p2")]
+        p2: i32,
+    },
+}
+
+fn default_beta_max() -> f64 {
+    6.0
+}
+fn default_p1() -> i32 {
+    12
+}
+fn default_p2() -> i32 {
+    4
+}
+
+/// How fixed wall particles enter the viscous term.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum NoSlipModel {
+    #[default]
+    Morris,
+    Wall,
+}
+
+/// `[time]`: integration.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Time {
+    /// End time (s).
+    pub t_end: f64,
+    /// Fixed time step (s); leave it out for an adaptive one.
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// Factor on the stability limits for the adaptive step (default 1).
+    #[serde(default = "default_cfl")]
+    pub cfl: f64,
+    /// "predictor_corrector" (default) or "rk4".
+    #[serde(default)]
+    pub integrator: IntegratorKind,
+    /// Accept a fixed `dt` above the stability limits (default false: refused).
+    #[serde(default)]
+    pub allow_unstable_dt: bool,
+}
+
+fn default_cfl() -> f64 {
+    1.0
+}
+
+/// The time integration scheme.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum IntegratorKind {
+    /// Monaghan's predictor-corrector (two evaluations per step; the explicit midpoint rule).
+    #[default]
+    PredictorCorrector,
+    /// Classical fourth-order Runge-Kutta (four evaluations per step).
+    Rk4,
+}
+
+impl IntegratorKind {
+    /// The name used in case files and outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PredictorCorrector => "predictor_corrector",
+            Self::Rk4 => "rk4",
+        }
+    }
+}
+
+/// `[reference]`: an analytic solution to compare with.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Reference {
+    /// "couette" or "poiseuille".
+    pub solution: Solution,
+    /// Times (s) at which errors and profiles are reported.
+    pub times: Vec<f64>,
+}
+
+/// The analytic solutions.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Solution {
+    Couette,
+    Poiseuille,
+}
+
+/// `[averaging]`: the background grid.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Averaging {
+    /// Cell edge (m) (default: one particle spacing).
+    #[serde(default)]
+    pub cell_size: Option<f64>,
+    /// Time (s) from which space averages are summed into time averages (default 0).
+    #[serde(default)]
+    pub t_start: f64,
+}
+
+/// Checks that `value` is finite and positive.
+pub fn positive(key: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(key, value, "must be a finite positive number"))
+    }
+}
+
+/// Checks that `value` is finite and not negative.
+pub fn non_negative(key: &str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(key, value, "must be a finite number ≥ 0"))
+    }
+}
+
+impl Case {
+    /// Reads a case from TOML text, then applies `overrides` (dotted key, TOML value) in order.
+    pub fn from_toml(text: &str, overrides: &[(String, String)]) -> Result<Self> {
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Parse(e.to_string()))?;
+        // the file alone first, so that its errors point at its lines
+        let case: Case = toml::from_str(text).map_err(|e| Error::Parse(e.to_string()))?;
+        if overrides.is_empty() {
+            case.validate()?;
+            return Ok(case);
+        }
+        for (key, value) in overrides {
+            set_dotted(&mut table, key, value)?;
+        }
+        let case: Case = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
+            let keys: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
+            Error::Override {
+                key: keys.join(", "),
+                message: e.to_string().trim().to_string(),
+            }
+        })?;
+        case.validate()?;
+        Ok(case)
+    }
+
+    /// Range and consistency checks that the types cannot express.
+    pub fn validate(&self) -> Result<()> {
+        if self.dimension != 2 && self.dimension != 3 {
+            return Err(Error::invalid("dimension", self.dimension, "must be 2 or 3"));
+        }
+        let f = &self.fluid;
+        positive("fluid.density", f.density)?;
+        non_negative("fluid.viscosity", f.viscosity)?;
+        positive("fluid.gamma", f.gamma)?;
+        match (f.sound_speed, f.max_speed) {
+            (Some(c), None) => drop(positive("fluid.sound_speed", c)?),
+            (None, Some(u)) => drop(positive("fluid.max_speed", u)?),
+            (Some(c), Some(_)) => {
+                return Err(Error::invalid(
+                    "fluid.sound_speed",
+                    c,
+                    "give either sound_speed or max_speed, not both",
+                ));
+            }
+            (None, None) => {
+                return Err(Error::invalid(
+                    "fluid.sound_speed",
+                    "(missing)",
+                    "give sound_speed (c₀) or max_speed (c₀ = 10 × max_speed)",
+                ));
+            }
+        }
+        let dx = positive("particles.spacing", self.particles.spacing)?;
+        positive("particles.smoothing_ratio", self.particles.smoothing_ratio)?;
+        if self.particles.smoothing_ratio < 1.0 {
+            return Err(Error::invalid(
+                "particles.smoothing_ratio",
+                self.particles.smoothing_ratio,
+                "h must be at least the spacing (ratio ≥ 1), or particles lose their neighbours",
+            ));
+        }
+        match &self.geometry {
+            Geometry::Channel {
+                width,
+                length,
+                depth,
+                top_wall_velocity,
+            } => {
+                let w = positive("geometry.width", *width)?;
+                let n = (w / dx).round();
+                if n < 2.0 || (n * dx - w).abs() > 1e-6 * w {
+                    return Err(Error::invalid(
+                        "particles.spacing",
+                        dx,
+                        format!("must divide geometry.width = {w} into a whole number (≥ 2) of spacings"),
+                    ));
+                }
+                if let Some(l) = length {
+                    positive("geometry.length", *l)?;
+                }
+                if let Some(d) = depth {
+                    positive("geometry.depth", *d)?;
+                    if self.dimension == 2 {
+                        return Err(Error::invalid("geometry.depth", d, "only a 3D channel has a depth"));
+                    }
+                }
+                if !top_wall_velocity.is_finite() {
+                    return Err(Error::invalid("geometry.top_wall_velocity", top_wall_velocity, "must be finite"));
+                }
+            }
+        }
+        for (key, v) in [("forces.body", &self.forces.body), ("forces.gravity", &self.forces.gravity)] {
+            if let Some(v) = v {
+                if v.len() != self.dimension {
+                    return Err(Error::invalid(
+                        key,
+                        format!("{v:?}"),
+                        format!("needs {} components (dimension = {})", self.dimension, self.dimension),
+                    ));
+                }
+                if v.iter().any(|x| !x.is_finite()) {
+                    return Err(Error::invalid(key, format!("{v:?}"), "components must be finite"));
+                }
+            }
+        }
+        match &self.walls {
+            Walls::FixedParticles { layers, beta_max, .. } => {
+                if *layers == Some(0) {
+                    return Err(Error::invalid("walls.layers", 0, "needs at least one layer"));
+                }
+                if beta_max.is_nan() || *beta_max < 1.0 {
+                    return Err(Error::invalid("walls.beta_max", beta_max, "must be ≥ 1"));
+                }
+            }
+            Walls::Mirror { .. } => {}
+            Walls::LennardJones { strength, r0, p1, p2 } => {
+                if let Some(s) = strength {
+                    positive("walls.strength", *s)?;
+                }
+                if let Some(r) = r0 {
+                    positive("walls.r0", *r)?;
+                }
+                if p1 <= p2 || *p2 < 1 {
+                    return Err(Error::invalid("walls.p1", p1, format!("needs p1 > p2 ≥ 1 (p2 = {p2})")));
+                }
+            }
+        }
+        non_negative("stabilisation.artificial_viscosity", self.stabilisation.artificial_viscosity)?;
+        non_negative("stabilisation.density_diffusion", self.stabilisation.density_diffusion)?;
+        let t = &self.time;
+        positive("time.t_end", t.t_end)?;
+        if let Some(dt) = t.dt {
+            positive("time.dt", dt)?;
+        }
+        positive("time.cfl", t.cfl)?;
+        if let Some(r) = &self.reference {
+            if r.times.is_empty() {
+                return Err(Error::invalid("reference.times", "[]", "name at least one time"));
+            }
+            for &time in &r.times {
+                if !(time.is_finite() && time > 0.0 && time <= t.t_end) {
+                    return Err(Error::invalid(
+                        "reference.times",
+                        time,
+                        format!("each time must lie in (0, time.t_end = {}]", t.t_end),
+                    ));
+                }
+            }
+            if r.times.windows(2).any(|w| w[1] <= w[0]) {
+                return Err(Error::invalid("reference.times", format!("{:?}", r.times), "times must increase"));
+            }
+        }
+        if let Some(a) = &self.averaging {
+            if let Some(c) = a.cell_size {
+                positive("averaging.cell_size", c)?;
+            }
+            non_negative("averaging.t_start", a.t_start)?;
+        }
+        Ok(())
+    }
+}
+
+/// Sets `key` (dotted path) in `table` to `value`, parsed as a TOML value; a value that is not
+/// valid TOML is taken as a string (`--set walls.model=mirror`).
+pub fn set_dotted(table: &mut toml::Table, key: &str, value: &str) -> Result<()> {
+    let err = |message: String| Error::Override {
+        key: key.to_string(),
+        message,
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(err("a key is a dotted path such as particles.spacing".into()));
+    }
+    let parsed: toml::Value = match format!("v = {value}").parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").expect("the key just parsed"),
+        Err(_) => toml::Value::String(value.to_string()),
+    };
+    let mut node = table;
+    for (i, part) in parts[..parts.len() - 1].iter().enumerate() {
+        let entry = node
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        node = match entry {
+            toml::Value::Table(t) => t,
+            _ => return Err(err(format!("{} is a value, not a table", parts[..=i].join(".")))),
+        };
+    }
+    node.insert(parts[parts.len() - 1].to_string(), parsed);
+    Ok(())
+}
+
+/// Splits `KEY=VALUE`.
+pub fn parse_assignment(s: &str) -> Result<(String, String)> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
+        _ => Err(Error::Override {
+            key: s.to_string(),
+            message: "expected KEY=VALUE, e.g. particles.spacing=0.02".into(),
+        }),
+    }
+}

@@ -1,0 +1,38 @@
+//! The library's error type.
+
+/// What went wrong reading, checking or running a case.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The case text is not valid TOML or does not fit the case format; the message has the
+    /// line and column and names the key.
+    #[error("{0}")]
+    Parse(String),
+    /// A `--set` override (or Python `overrides` entry) is malformed or does not fit.
+    #[error("override {key}: {message}")]
+    Override { key: String, message: String },
+    /// A value is out of range or inconsistent with others.
+    #[error("{key} = {value}: {message}")]
+    Invalid { key: String, value: String, message: String },
+    /// Reading a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    /// An [`Error::Invalid`] for `key` holding `value`.
+    pub fn invalid(key: &str, value: impl std::fmt::Display, message: impl Into<String>) -> Self {
+        Self::Invalid {
+            key: key.to_string(),
+            value: value.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
+/// The library's result type.
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,159 @@
+//! # sph-core
+//!
+//! A weakly-compressible Smoothed Particle Hydrodynamics solver after Stamatelos &
+//! Anagnostopoulos, "Simulation of Viscous Flows with a Gridless Particle Method": the quartic
+//! kernel, continuity, the Tait equation of state, momentum with Monaghan's laminar viscosity,
+//! three wall treatments, predictor-corrector and RK4 time stepping, and a background grid of
+//! averages. Everything is generic over the dimension `D`.
+//!
+//! ```
+//! use sph_core::{Case, AnySimulation};
+//! let case = Case::from_toml(r#"
+//!     [fluid]
+//!     density = 1000.0
+//!     viscosity = 1e-6
+//!     max_speed = 0.05
+//!     [geometry]
+//!     kind = "channel"
+//!     width = 1e-3
+//!     top_wall_velocity = 0.05
+//!     [particles]
+//!     spacing = 1e-4
+//!     [walls]
+//!     model = "fixed_particles"
+//!     [time]
+//!     t_end = 1e-3
+//! "#, &[]).unwrap();
+//! let mut sim = AnySimulation::new(&case, "couette").unwrap();
+//! sim.run(f64::INFINITY, None, |_, _| true);
+//! assert_eq!(sim.summary().status, "ok");
+//! ```
+#![forbid(unsafe_code)]
+
+pub mod analytic;
+pub mod averaging;
+pub mod config;
+pub mod domain;
+pub mod error;
+pub mod grid;
+pub mod integrate;
+pub mod kernel;
+pub mod particles;
+pub mod physics;
+pub mod report;
+pub mod scene;
+pub mod simulation;
+
+pub use config::Case;
+pub use error::{Error, Result};
+pub use report::Summary;
+pub use simulation::Simulation;
+
+/// A simulation in 2 or 3 dimensions, as the case says.
+pub enum AnySimulation {
+    Two(Simulation<2>),
+    Three(Simulation<3>),
+}
+
+/// Calls the same method on either dimension.
+macro_rules! both {
+    ($self:expr, $s:ident => $body:expr) => {
+        match $self {
+            AnySimulation::Two($s) => $body,
+            AnySimulation::Three($s) => $body,
+        }
+    };
+}
+
+/// Particle fields flattened for export: fluid and wall particles in creation order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Fields {
+    pub dimension: usize,
+    /// N × dimension, row-major.
+    pub positions: Vec<f64>,
+    pub velocities: Vec<f64>,
+    pub density: Vec<f64>,
+    pub pressure: Vec<f64>,
+    pub mass: Vec<f64>,
+    /// 0 fluid, 1 wall.
+    pub kind: Vec<u8>,
+}
+
+impl AnySimulation {
+    /// Builds the case's scene.
+    pub fn new(case: &Case, default_name: &str) -> Result<Self> {
+        Ok(match case.dimension {
+            2 => Self::Two(scene::build::<2>(case, default_name)?),
+            _ => Self::Three(scene::build::<3>(case, default_name)?),
+        })
+    }
+
+    /// See [`Simulation::run`].
+    pub fn run(&mut self, until: f64, max_steps: Option<u64>, mut keep_going: impl FnMut(f64, u64) -> bool) -> u64 {
+        both!(self, s => s.run(until, max_steps, |s| keep_going(s.time(), s.steps())))
+    }
+
+    pub fn time(&self) -> f64 {
+        both!(self, s => s.time())
+    }
+
+    pub fn steps(&self) -> u64 {
+        both!(self, s => s.steps())
+    }
+
+    pub fn t_end(&self) -> f64 {
+        both!(self, s => s.t_end())
+    }
+
+    pub fn finished(&self) -> bool {
+        both!(self, s => s.finished())
+    }
+
+    pub fn summary(&self) -> Summary {
+        both!(self, s => s.summary())
+    }
+
+    pub fn profiles(&self) -> &[report::Profile] {
+        both!(self, s => s.profiles())
+    }
+
+    pub fn dimension(&self) -> usize {
+        both!(self, s => s.particles().pos.first().map_or(0, |x| x.len()))
+    }
+
+    /// The background grid's space or time averages: (cell centre, average) per cell.
+    pub fn averages(&self, time_average: bool) -> Option<Vec<(Vec<f64>, averaging::CellAverage)>> {
+        both!(self, s => s.averaging().map(|g| {
+            let cells = if time_average { g.time_averages() } else { g.space_averages() };
+            cells.into_iter().map(|(x, c)| (x.as_slice().to_vec(), c)).collect()
+        }))
+    }
+
+    /// A profile along y of the background grid's averages.
+    pub fn averaged_profile(&self, time_average: bool) -> Option<Vec<averaging::ProfilePoint>> {
+        both!(self, s => s.averaging().map(|g| g.profile(1, time_average)))
+    }
+
+    /// The reference solution, if the case has one.
+    pub fn reference(&self) -> Option<analytic::ChannelFlow> {
+        both!(self, s => s.reference())
+    }
+
+    /// The particle fields, fluid and wall, in creation order.
+    pub fn fields(&self) -> Fields {
+        both!(self, s => {
+            let p = s.particles();
+            let order = s.creation_order();
+            let mut f = Fields { dimension: p.pos.first().map_or(0, |x| x.len()), ..Fields::default() };
+            for &i in &order {
+                f.positions.extend(p.pos[i].iter());
+                f.velocities.extend(p.vel[i].iter());
+                f.density.push(p.rho[i]);
+                f.pressure.push(p.p[i]);
+                f.mass.push(p.mass[i]);
+                f.kind.push(p.kind[i] as u8);
+            }
+            f
+        })
+    }
+}

@@ -1,0 +1,89 @@
+//! Particle storage: one array per field (struct of arrays).
+
+use nalgebra::SVector;
+
+/// A point or vector in `D` dimensions.
+pub type Vector<const D: usize> = SVector<f64, D>;
+
+/// What a particle is. The numeric values are those exported (`kind` in outputs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Kind {
+    /// A fluid particle, integrated in time.
+    Fluid = 0,
+    /// A fixed (or prescribed-motion) wall particle; its density follows the continuity equation.
+    Wall = 1,
+    /// A mirror image of a fluid particle across a wall plane, rebuilt at every evaluation.
+    Mirror = 2,
+}
+
+/// No wall plane: the `plane` entry of a fluid particle.
+pub const NO_PLANE: u32 = u32::MAX;
+
+/// The particles of a scene, fluid first, then wall particles, then mirror particles.
+#[derive(Clone, Debug, Default)]
+pub struct Particles<const D: usize> {
+    pub pos: Vec<Vector<D>>,
+    pub vel: Vec<Vector<D>>,
+    pub rho: Vec<f64>,
+    pub p: Vec<f64>,
+    pub mass: Vec<f64>,
+    pub kind: Vec<Kind>,
+    /// For wall and mirror particles: the index of their wall plane; `NO_PLANE` otherwise.
+    pub plane: Vec<u32>,
+    /// For mirror particles: the fluid particle they mirror; for the others: their own index
+    /// at creation, which stays with the particle when the arrays are reordered.
+    pub id: Vec<u32>,
+}
+
+impl<const D: usize> Particles<D> {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Appends one particle at rest-state density `rho` (pressure zero).
+    pub fn push(&mut self, kind: Kind, pos: Vector<D>, vel: Vector<D>, rho: f64, mass: f64, plane: u32) {
+        self.id.push(self.pos.len() as u32);
+        self.pos.push(pos);
+        self.vel.push(vel);
+        self.rho.push(rho);
+        self.p.push(0.0);
+        self.mass.push(mass);
+        self.kind.push(kind);
+        self.plane.push(plane);
+    }
+
+    /// Drops every particle from index `n` on.
+    pub fn truncate(&mut self, n: usize) {
+        self.pos.truncate(n);
+        self.vel.truncate(n);
+        self.rho.truncate(n);
+        self.p.truncate(n);
+        self.mass.truncate(n);
+        self.kind.truncate(n);
+        self.plane.truncate(n);
+        self.id.truncate(n);
+    }
+
+    /// Reorders the particles in `range` so that the one at `order[k]` moves to `range.start + k`.
+    pub fn permute(&mut self, start: usize, order: &[usize]) {
+        fn apply<T: Copy>(v: &mut [T], start: usize, order: &[usize]) {
+            let moved: Vec<T> = order.iter().map(|&i| v[i]).collect();
+            v[start..start + order.len()].copy_from_slice(&moved);
+        }
+        apply(&mut self.pos, start, order);
+        apply(&mut self.vel, start, order);
+        apply(&mut self.rho, start, order);
+        apply(&mut self.p, start, order);
+        apply(&mut self.mass, start, order);
+        apply(&mut self.kind, start, order);
+        apply(&mut self.plane, start, order);
+        apply(&mut self.id, start, order);
+    }
+}

@@ -1,0 +1,257 @@
+//! Viscous terms of the momentum equation, each a per-pair acceleration on particle a.
+
+use super::Pair;
+use crate::kernel::Kernel;
+use crate::particles::Vector;
+
+/// A viscous contribution to dvₐ/dt from the pair (a, b). `v_ab` may be the wall-corrected
+/// relative velocity (see [`super::walls::NoSlip`]).
+pub trait Viscosity<const D: usize>: Send + Sync {
+    /// Names of the terms, as listed in summary.json's `passes`.
+    fn names(&self) -> Vec<&'static str>;
+    fn accel(&self, pair: &Pair<D>, v_ab: &Vector<D>) -> Vector<D>;
+}
+
+/// No viscous term (inviscid scenes).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Inviscid;
+
+impl<const D: usize> Viscosity<D> for Inviscid {
+    fn names(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+    #[inline(always)]
+    fn accel(&self, _: &Pair<D>, _: &Vector<D>) -> Vector<D> {
+        Vector::zeros()
+    }
+}
+
+/// Monaghan's laminar viscosity (paper eq. 10; Monaghan 2005, Cleary 1998):
+///
+/// dvₐ/dt += Σ_b m_b · 2K ν / (ρₐ + ρ_b) · (vₐ_b · rₐ_b) / (rₐ_b² + η²) · ∇ₐWₐ_b,
+///
+/// the form 16 μₐμ_b / (ρₐρ_b(μₐ + μ_b)) of eq. 10 with μ = ρν, i.e. K = 8 in 2D. In the
+/// continuum K = 2(d + 2) (8 in 2D, 10 in 3D) reproduces ν∇²v; on a particle lattice with
+/// h = 1.2Δx the sum falls 11 % (2D) short of it, so [`Laminar::lattice`] takes the K that
+/// reproduces ν exactly for a shear flow on the initial lattice (tested). The paper's eq. 9
+/// subtracts Π_ab where eq. 10 already carries the sign: the term is added.
+#[derive(Clone, Copy, Debug)]
+pub struct Laminar {
+    /// 2 K ν
+    coef: f64,
+    /// η² = (0.01 h)², keeps the term finite as r → 0
+    eta2: f64,
+}
+
+impl Laminar {
+    /// With the continuum coefficient K = 2(d + 2).
+    pub fn continuum(dimension: usize, nu: f64, h: f64) -> Self {
+        Self {
+            coef: 4.0 * (dimension as f64 + 2.0) * nu,
+            eta2: 1e-4 * h * h,
+        }
+    }
+
+    /// With K = 2 / S, S = Σ_b Δx^d (−F(r_b)) x_b² y_b² / (r_b² + η²) over a lattice of spacing `dx`
+    /// around a particle (F = (1/r) dW/dr), so that a shear flow u_x(y) gets exactly ν ∂²u_x/∂y².
+    pub fn lattice<const D: usize>(kernel: &impl Kernel, nu: f64, h: f64, dx: f64) -> Self {
+        let eta2 = 1e-4 * h * h;
+        let n = (kernel.radius() / dx).ceil() as i64;
+        let side = (2 * n + 1) as usize;
+        let mut moment = 0.0;
+        for idx in 0..side.pow(D as u32) {
+            let mut x = [0.0; D];
+            let mut rest = idx;
+            for c in x.iter_mut() {
+                *c = ((rest % side) as i64 - n) as f64 * dx;
+                rest /= side;
+            }
+            let r2: f64 = x.iter().map(|c| c * c).sum();
+            if r2 > 0.0 && r2 < kernel.radius().powi(2) {
+                moment += dx.powi(D as i32) * -kernel.grad_factor(r2.sqrt()) * x[0] * x[0] * x[1] * x[1] / (r2 + eta2);
+            }
+        }
+        Self {
+            coef: 2.0 * (2.0 / moment) * nu,
+            eta2,
+        }
+    }
+}
+
+impl<const D: usize> Viscosity<D> for Laminar {
+    fn names(&self) -> Vec<&'static str> {
+        vec!["laminar_viscosity"]
+    }
+    #[inline(always)]
+    fn accel(&self, p: &Pair<D>, v_ab: &Vector<D>) -> Vector<D> {
+        p.grad * (p.m_b * self.coef / (p.rho_a + p.rho_b) * v_ab.dot(&p.r_ab) / (p.r2 + self.eta2))
+    }
+}
+
+/// Morris, Fox & Zhu's (1997) viscous term:
+/// dvₐ/dt += Σ_b m_b (μₐ + μ_b) / (ρₐ ρ_b) · (rₐ_b · ∇ₐWₐ_b) / (rₐ_b² + η²) · vₐ_b, μ = ρν.
+#[derive(Clone, Copy, Debug)]
+pub struct MorrisViscosity {
+    nu: f64,
+    eta2: f64,
+}
+
+impl MorrisViscosity {
+    pub fn new(nu: f64, h: f64) -> Self {
+        Self { nu, eta2: 1e-4 * h * h }
+    }
+}
+
+impl<const D: usize> Viscosity<D> for MorrisViscosity {
+    fn names(&self) -> Vec<&'static str> {
+        vec!["laminar_viscosity_morris"]
+    }
+    #[inline(always)]
+    fn accel(&self, p: &Pair<D>, v_ab: &Vector<D>) -> Vector<D> {
+        v_ab * (p.m_b * self.nu * (p.rho_a + p.rho_b) / (p.rho_a * p.rho_b) * p.r_ab.dot(&p.grad) / (p.r2 + self.eta2))
+    }
+}
+
+/// Monaghan's (1992) artificial viscosity, acting on approaching pairs only:
+///
+/// dvₐ/dt −= Σ_b m_b Πₐ_b ∇ₐWₐ_b, Πₐ_b = −α c₀ μₐ_b / ρ̄ₐ_b, μₐ_b = h (vₐ_b · rₐ_b) / (rₐ_b² + η²),
+/// for vₐ_b · rₐ_b < 0 (zero otherwise), ρ̄ = (ρₐ + ρ_b)/2.
+#[derive(Clone, Copy, Debug)]
+pub struct Artificial {
+    /// 2 α c₀ h (the 2 from 1/ρ̄ = 2/(ρₐ + ρ_b))
+    coef: f64,
+    eta2: f64,
+}
+
+impl Artificial {
+    pub fn new(alpha: f64, c0: f64, h: f64) -> Self {
+        Self {
+            coef: 2.0 * alpha * c0 * h,
+            eta2: 1e-4 * h * h,
+        }
+    }
+}
+
+impl<const D: usize> Viscosity<D> for Artificial {
+    fn names(&self) -> Vec<&'static str> {
+        vec!["artificial_viscosity"]
+    }
+    #[inline(always)]
+    fn accel(&self, p: &Pair<D>, v_ab: &Vector<D>) -> Vector<D> {
+        let vr = v_ab.dot(&p.r_ab);
+        if vr >= 0.0 {
+            return Vector::zeros();
+        }
+        p.grad * (p.m_b * self.coef * vr / ((p.rho_a + p.rho_b) * (p.r2 + self.eta2)))
+    }
+}
+
+/// Both terms: laminar viscosity with artificial viscosity on top.
+impl<const D: usize, A: Viscosity<D>, B: Viscosity<D>> Viscosity<D> for (A, B) {
+    fn names(&self) -> Vec<&'static str> {
+        let mut n = self.0.names();
+        n.extend(self.1.names());
+        n
+    }
+    #[inline(always)]
+    fn accel(&self, p: &Pair<D>, v_ab: &Vector<D>) -> Vector<D> {
+        self.0.accel(p, v_ab) + self.1.accel(p, v_ab)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::Quartic;
+
+    /// The term's ratio to ν∇²u_x at a lattice particle for u_x = y² (so ∇²u_x = 2).
+    fn laplacian_ratio<const D: usize>(term: &impl Viscosity<D>, k: &Quartic<D>, dx: f64, nu: f64) -> f64 {
+        let rho = 1000.0;
+        let m = rho * dx.powi(D as i32);
+        let n = (k.radius() / dx).ceil() as i64 + 1;
+        let mut acc = Vector::<D>::zeros();
+        let field = |x: &Vector<D>| {
+            let mut v = Vector::<D>::zeros();
+            v[0] = x[1] * x[1];
+            v
+        };
+        let xa = Vector::<D>::zeros();
+        let total = (2 * n + 1).pow(D as u32);
+        for idx in 0..total {
+            let mut xb = Vector::<D>::zeros();
+            let mut rest = idx;
+            for k in 0..D {
+                xb[k] = ((rest % (2 * n + 1)) - n) as f64 * dx;
+                rest /= 2 * n + 1;
+            }
+            let r_ab = xa - xb;
+            let r2 = r_ab.norm_squared();
+            if r2 == 0.0 || r2 >= k.radius().powi(2) {
+                continue;
+            }
+            let pair = Pair {
+                r_ab,
+                r2,
+                grad: r_ab * k.grad_factor(r2.sqrt()),
+                v_ab: field(&xa) - field(&xb),
+                rho_a: rho,
+                rho_b: rho,
+                m_b: m,
+            };
+            acc += term.accel(&pair, &pair.v_ab);
+        }
+        acc[0] / (2.0 * nu)
+    }
+
+    fn check<const D: usize>(continuum_low: f64) {
+        let dx = 0.1;
+        let nu = 0.3;
+        for ratio in [1.0, 1.2, 1.5] {
+            let h = ratio * dx;
+            let k = Quartic::<D>::new(h);
+            let lattice = laplacian_ratio(&Laminar::lattice::<D>(&k, nu, h, dx), &k, dx, nu);
+            assert!((lattice - 1.0).abs() < 1e-9, "{D}D h/dx {ratio}: {lattice}");
+            let morris = laplacian_ratio(&MorrisViscosity::new(nu, h), &k, dx, nu);
+            assert!((morris - 1.0).abs() < 0.01, "{D}D h/dx {ratio}: {morris}");
+        }
+        // the continuum coefficient falls short on a coarse lattice, and converges as h/Δx grows
+        let at = |ratio: f64| {
+            let k = Quartic::<D>::new(ratio * dx);
+            laplacian_ratio(&Laminar::continuum(D, nu, ratio * dx), &k, dx, nu)
+        };
+        assert!((at(1.2) - continuum_low).abs() < 0.005, "{D}D: {}", at(1.2));
+        assert!((at(3.0) - 1.0).abs() < 0.005, "{D}D: {}", at(3.0));
+    }
+
+    #[test]
+    fn laminar_reproduces_the_true_viscosity_in_2d() {
+        check::<2>(0.891);
+    }
+
+    #[test]
+    fn laminar_reproduces_the_true_viscosity_in_3d() {
+        check::<3>(0.931);
+    }
+
+    #[test]
+    fn artificial_viscosity_only_acts_on_approaching_pairs() {
+        let term = Artificial::new(0.1, 10.0, 0.01);
+        let base = Pair {
+            r_ab: Vector::<2>::new(0.01, 0.0),
+            r2: 1e-4,
+            grad: Vector::<2>::new(-3.0, 0.0),
+            v_ab: Vector::<2>::new(-1.0, 0.0),
+            rho_a: 1000.0,
+            rho_b: 1000.0,
+            m_b: 0.1,
+        };
+        let approaching = term.accel(&base, &base.v_ab);
+        // it pushes a away from b (along +r_ab)
+        assert!(approaching[0] > 0.0);
+        let receding = Pair {
+            v_ab: Vector::<2>::new(1.0, 0.0),
+            ..base
+        };
+        assert_eq!(term.accel(&receding, &receding.v_ab), Vector::<2>::zeros());
+    }
+}

@@ -1,0 +1,82 @@
+//! What a run reports: summary.json's content and the profiles beside it.
+
+use serde::Serialize;
+
+/// Particle counts.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub struct Counts {
+    pub fluid: usize,
+    pub wall: usize,
+}
+
+/// An error against the reference at one time:
+/// l2_rel = ‖u − u_exact‖₂ / ‖u_exact‖₂ and linf_rel = max|u − u_exact| / max|u_exact| over
+/// the fluid particles, u the velocity component along x.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ErrorRecord {
+    pub time: f64,
+    pub field: String,
+    pub l2_rel: f64,
+    pub linf_rel: f64,
+}
+
+/// One row of a reported profile: the background grid's row average beside the reference.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct ProfileRow {
+    pub y: f64,
+    pub u_sph: f64,
+    pub u_exact: f64,
+    pub particles: f64,
+}
+
+/// A profile u(y) at a reported time.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Profile {
+    pub time: f64,
+    pub rows: Vec<ProfileRow>,
+}
+
+/// Time-step figures of a run.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct StepStats {
+    /// "fixed" or "adaptive".
+    pub rule: &'static str,
+    pub min: f64,
+    pub max: f64,
+    /// Which limit set the last adaptive step.
+    pub limited_by: &'static str,
+    pub limits: crate::integrate::Limits,
+}
+
+/// The content of summary.json.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub case: String,
+    pub dimension: usize,
+    pub particles: Counts,
+    pub steps: u64,
+    /// The case's end time.
+    pub t_end: f64,
+    /// The time reached.
+    pub time: f64,
+    pub wall_seconds: f64,
+    /// "ok", or what went wrong.
+    pub status: String,
+    /// Why a run stopped early, if it did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diagnosis: Option<String>,
+    pub passes: Vec<String>,
+    /// Particle-pair evaluations in the run.
+    pub interactions: u64,
+    pub integrator: String,
+    pub walls: String,
+    pub spacing: f64,
+    pub smoothing_length: f64,
+    pub sound_speed: f64,
+    pub dt: StepStats,
+    pub particle_steps_per_second: f64,
+    pub interactions_per_second: f64,
+    pub threads: usize,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<ErrorRecord>,
+}

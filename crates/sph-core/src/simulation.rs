@@ -1,0 +1,517 @@
+//! A running scene: particles, the passes the scene needs, the integrator and the monitors.
+//!
+//! One evaluation of the rates: equation of state → mirror particles (if any) → cell grid →
+//! pair loop → Lennard-Jones repulsion (if any) → body forces (if any).
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::analytic::ChannelFlow;
+use crate::averaging::BackgroundGrid;
+use crate::domain::Domain;
+use crate::grid::Grid;
+use crate::integrate::{Limits, Tableau};
+use crate::particles::{Kind, Particles, Vector};
+use crate::physics::eos::Tait;
+use crate::physics::rates::Rates;
+use crate::physics::walls::{LennardJones, Mirrors};
+use crate::report::{Counts, ErrorRecord, Profile, ProfileRow, StepStats, Summary};
+
+/// How dt is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeStep {
+    Fixed(f64),
+    /// `cfl` × the smallest of the stability limits, each step.
+    Adaptive {
+        cfl: f64,
+    },
+}
+
+/// Everything the scene builder decides; the simulation only runs it.
+pub struct Parts<const D: usize> {
+    pub name: String,
+    pub particles: Particles<D>,
+    pub n_fluid: usize,
+    pub domain: Domain<D>,
+    pub grid: Grid<D>,
+    pub eos: Tait,
+    pub h: f64,
+    pub spacing: f64,
+    pub nu: f64,
+    pub rates: Box<dyn Rates<D>>,
+    pub mirrors: Option<Mirrors<D>>,
+    pub lennard_jones: Option<LennardJones<D>>,
+    pub body: Option<Vector<D>>,
+    pub tableau: Tableau,
+    pub integrator: String,
+    pub walls: String,
+    pub time_step: TimeStep,
+    pub t_end: f64,
+    pub averaging: Option<BackgroundGrid<D>>,
+    /// The reference solution and the times to report at.
+    pub reference: Option<(ChannelFlow, Vec<f64>)>,
+    pub passes: Vec<String>,
+}
+
+/// A scene in time.
+pub struct Simulation<const D: usize> {
+    s: Parts<D>,
+    n_real: usize,
+    time: f64,
+    steps: u64,
+    drho: Vec<f64>,
+    acc: Vec<Vector<D>>,
+    x0: Vec<Vector<D>>,
+    v0: Vec<Vector<D>>,
+    rho0: Vec<f64>,
+    sum_x: Vec<Vector<D>>,
+    sum_v: Vec<Vector<D>>,
+    sum_rho: Vec<f64>,
+    interactions: u64,
+    max_accel: f64,
+    errors: Vec<ErrorRecord>,
+    profiles: Vec<Profile>,
+    next_report: usize,
+    diagnosis: Option<String>,
+    wall_seconds: f64,
+    dt_min: f64,
+    dt_max: f64,
+    limited_by: &'static str,
+    /// Private grid for profiles when the scene has no background grid.
+    profile_grid: Option<BackgroundGrid<D>>,
+}
+
+/// Per-particle updates are split into rayon tasks of at least this many particles: they are
+/// cheap, and smaller tasks cost more to schedule than to run.
+const MIN_LEN: usize = 8192;
+
+/// Particles are sorted by cell every this many steps, so that neighbours sit close in memory.
+const REORDER_EVERY: u64 = 25;
+
+impl<const D: usize> Simulation<D> {
+    pub fn new(parts: Parts<D>) -> Self {
+        let n_real = parts.particles.len();
+        let n_fluid = parts.n_fluid;
+        let max_accel = parts.body.map_or(0.0, |b| b.norm());
+        let profile_grid = match (&parts.reference, &parts.averaging) {
+            (Some(_), None) => {
+                let (lo, hi) = (parts.domain.lo, parts.domain.hi);
+                Some(BackgroundGrid::new(lo, hi, parts.spacing, f64::INFINITY))
+            }
+            _ => None,
+        };
+        Self {
+            n_real,
+            time: 0.0,
+            steps: 0,
+            drho: vec![0.0; n_real],
+            acc: vec![Vector::zeros(); n_fluid],
+            x0: Vec::new(),
+            v0: Vec::new(),
+            rho0: Vec::new(),
+            sum_x: vec![Vector::zeros(); n_real],
+            sum_v: vec![Vector::zeros(); n_fluid],
+            sum_rho: vec![0.0; n_real],
+            interactions: 0,
+            max_accel,
+            errors: Vec::new(),
+            profiles: Vec::new(),
+            next_report: 0,
+            diagnosis: None,
+            wall_seconds: 0.0,
+            dt_min: f64::INFINITY,
+            dt_max: 0.0,
+            limited_by: "none",
+            profile_grid,
+            s: parts,
+        }
+    }
+
+    /// Simulated time.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The case's end time.
+    pub fn t_end(&self) -> f64 {
+        self.s.t_end
+    }
+
+    /// Whether the run has reached its end time or stopped on an instability.
+    pub fn finished(&self) -> bool {
+        self.diagnosis.is_some() || self.time >= self.s.t_end
+    }
+
+    /// Why the run stopped, if it went unstable.
+    pub fn diagnosis(&self) -> Option<&str> {
+        self.diagnosis.as_deref()
+    }
+
+    /// The fluid and wall particles (mirror particles, if any, follow them).
+    pub fn particles(&self) -> &Particles<D> {
+        &self.s.particles
+    }
+
+    /// Number of fluid and wall particles.
+    pub fn counts(&self) -> Counts {
+        Counts {
+            fluid: self.s.n_fluid,
+            wall: self.n_real - self.s.n_fluid,
+        }
+    }
+
+    /// The background grid, if the case has one.
+    pub fn averaging(&self) -> Option<&BackgroundGrid<D>> {
+        self.s.averaging.as_ref()
+    }
+
+    /// Errors against the reference recorded so far.
+    pub fn errors(&self) -> &[ErrorRecord] {
+        &self.errors
+    }
+
+    /// Profiles recorded so far at the reference times.
+    pub fn profiles(&self) -> &[Profile] {
+        &self.profiles
+    }
+
+    /// The reference solution, if the case has one.
+    pub fn reference(&self) -> Option<ChannelFlow> {
+        self.s.reference.as_ref().map(|r| r.0)
+    }
+
+    /// The stability limits now.
+    pub fn limits(&self) -> Limits {
+        let wall = self.s.lennard_jones.as_ref().map_or(f64::INFINITY, |lj| lj.time_step_limit());
+        Limits::new(self.s.h, self.s.eos.c0, self.s.nu, self.max_accel, wall)
+    }
+
+    /// The time step the next step would take, before it is clipped to an output time.
+    pub fn next_dt(&mut self) -> f64 {
+        match self.s.time_step {
+            TimeStep::Fixed(dt) => dt,
+            TimeStep::Adaptive { cfl } => {
+                let (dt, by) = self.limits().min();
+                self.limited_by = by;
+                cfl * dt
+            }
+        }
+    }
+
+    /// Runs until `until` (or the end time, or `max_steps` more steps, or an instability, or
+    /// `keep_going` says stop). Returns the number of steps taken.
+    pub fn run(&mut self, until: f64, max_steps: Option<u64>, mut keep_going: impl FnMut(&Self) -> bool) -> u64 {
+        let until = until.min(self.s.t_end);
+        let start = Instant::now();
+        let mut taken = 0;
+        while self.time < until && self.diagnosis.is_none() && max_steps.is_none_or(|m| taken < m) {
+            self.step_to(until);
+            taken += 1;
+            if !keep_going(self) {
+                break;
+            }
+        }
+        self.wall_seconds += start.elapsed().as_secs_f64();
+        taken
+    }
+
+    /// One step, not past `until` nor the next reference time.
+    fn step_to(&mut self, until: f64) {
+        let mut target = until;
+        if let Some(&t) = self.s.reference.as_ref().and_then(|(_, times)| times.get(self.next_report)) {
+            target = target.min(t);
+        }
+        let mut dt = self.next_dt();
+        let landing = self.time + dt >= target - 1e-9 * dt;
+        if landing {
+            dt = target - self.time;
+        }
+        self.advance(dt);
+        self.time = if landing { target } else { self.time + dt };
+        self.steps += 1;
+        self.dt_min = self.dt_min.min(dt);
+        self.dt_max = self.dt_max.max(dt);
+        if let Some(problem) = self.check() {
+            self.restore();
+            self.diagnosis = Some(format!(
+                "{problem} at step {} (t = {:.6e} s, dt = {dt:.3e} s); the state kept is that of the step before",
+                self.steps, self.time
+            ));
+            return;
+        }
+        if self.steps.is_multiple_of(REORDER_EVERY) {
+            self.reorder();
+        }
+        if let Some(avg) = &mut self.s.averaging {
+            avg.sample(&self.s.particles, self.time);
+        }
+        self.report();
+    }
+
+    /// The monitors: the first non-finite field of a fluid particle.
+    fn check(&self) -> Option<String> {
+        let p = &self.s.particles;
+        (0..self.s.n_fluid)
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .find_first(|&i| {
+                !(p.pos[i].iter().all(|x| x.is_finite())
+                    && p.vel[i].iter().all(|x| x.is_finite())
+                    && p.rho[i].is_finite()
+                    && p.rho[i] > 0.0)
+            })
+            .map(|i| {
+                format!(
+                    "non-finite or non-positive state of fluid particle {} (position {:?}, velocity {:?}, density {})",
+                    p.id[i],
+                    p.pos[i].as_slice(),
+                    p.vel[i].as_slice(),
+                    p.rho[i]
+                )
+            })
+    }
+
+    /// Puts back the state at the start of the last step.
+    fn restore(&mut self) {
+        let p = &mut self.s.particles;
+        p.pos[..self.n_real].copy_from_slice(&self.x0);
+        p.vel[..self.s.n_fluid].copy_from_slice(&self.v0);
+        p.rho[..self.n_real].copy_from_slice(&self.rho0);
+        p.truncate(self.n_real);
+    }
+
+    /// Records errors and profiles at reference times reached.
+    fn report(&mut self) {
+        let Some((flow, times)) = &self.s.reference else { return };
+        let flow = *flow;
+        while let Some(&t) = times.get(self.next_report) {
+            if self.time < t {
+                break;
+            }
+            self.next_report += 1;
+            let p = &self.s.particles;
+            let (mut num, mut den, mut max_err, mut max_ref) = (0.0, 0.0, 0.0f64, 0.0f64);
+            for i in 0..self.s.n_fluid {
+                let exact = flow.velocity(p.pos[i][1], self.time);
+                let e = p.vel[i][0] - exact;
+                num += e * e;
+                den += exact * exact;
+                max_err = max_err.max(e.abs());
+                max_ref = max_ref.max(exact.abs());
+            }
+            self.errors.push(ErrorRecord {
+                time: self.time,
+                field: "u".into(),
+                l2_rel: (num / den).sqrt(),
+                linf_rel: max_err / max_ref,
+            });
+            let grid = match (&mut self.s.averaging, &mut self.profile_grid) {
+                (Some(g), _) => g,
+                (None, Some(g)) => {
+                    g.sample(&self.s.particles, self.time);
+                    g
+                }
+                (None, None) => unreachable!("a reference always has a grid for its profiles"),
+            };
+            let rows = grid
+                .profile(1, false)
+                .iter()
+                .map(|r| ProfileRow {
+                    y: r.coord,
+                    u_sph: r.u,
+                    u_exact: flow.velocity(r.coord, self.time),
+                    particles: r.count,
+                })
+                .collect();
+            self.profiles.push(Profile { time: self.time, rows });
+        }
+    }
+
+    /// One step of size `dt` with the scene's tableau.
+    fn advance(&mut self, dt: f64) {
+        let (nf, nr) = (self.s.n_fluid, self.n_real);
+        {
+            let p = &self.s.particles;
+            self.x0.clear();
+            self.x0.extend_from_slice(&p.pos[..nr]);
+            self.v0.clear();
+            self.v0.extend_from_slice(&p.vel[..nf]);
+            self.rho0.clear();
+            self.rho0.extend_from_slice(&p.rho[..nr]);
+        }
+        self.sum_x.iter_mut().for_each(|x| *x = Vector::zeros());
+        self.sum_v.iter_mut().for_each(|x| *x = Vector::zeros());
+        self.sum_rho.iter_mut().for_each(|x| *x = 0.0);
+        let tableau = self.s.tableau.clone();
+        let stages = tableau.stages();
+        for s in 0..stages {
+            self.evaluate();
+            let b = tableau.b[s];
+            let p = &mut self.s.particles;
+            if b != 0.0 {
+                self.sum_x
+                    .par_iter_mut()
+                    .zip(&p.vel[..nr])
+                    .with_min_len(MIN_LEN)
+                    .for_each(|(sx, v)| *sx += v * b);
+                self.sum_v
+                    .par_iter_mut()
+                    .zip(&self.acc)
+                    .with_min_len(MIN_LEN)
+                    .for_each(|(sv, a)| *sv += a * b);
+                self.sum_rho
+                    .par_iter_mut()
+                    .zip(&self.drho)
+                    .with_min_len(MIN_LEN)
+                    .for_each(|(sr, d)| *sr += d * b);
+            }
+            if s + 1 < stages {
+                let h = tableau.a[s + 1] * dt;
+                let domain = &self.s.domain;
+                p.pos[..nr]
+                    .par_iter_mut()
+                    .zip(&self.x0)
+                    .zip(&p.vel[..nr])
+                    .with_min_len(MIN_LEN)
+                    .for_each(|((x, x0), v)| {
+                        *x = x0 + v * h;
+                        domain.wrap(x);
+                    });
+                p.vel[..nf]
+                    .par_iter_mut()
+                    .zip(&self.v0)
+                    .zip(&self.acc)
+                    .with_min_len(MIN_LEN)
+                    .for_each(|((v, v0), a)| *v = v0 + a * h);
+                p.rho[..nr]
+                    .par_iter_mut()
+                    .zip(&self.rho0)
+                    .zip(&self.drho)
+                    .with_min_len(MIN_LEN)
+                    .for_each(|((r, r0), d)| *r = r0 + d * h);
+            }
+        }
+        let p = &mut self.s.particles;
+        let domain = &self.s.domain;
+        p.pos[..nr]
+            .par_iter_mut()
+            .zip(&self.x0)
+            .zip(&self.sum_x)
+            .with_min_len(MIN_LEN)
+            .for_each(|((x, x0), s)| {
+                *x = x0 + s * dt;
+                domain.wrap(x);
+            });
+        p.vel[..nf]
+            .par_iter_mut()
+            .zip(&self.v0)
+            .zip(&self.sum_v)
+            .with_min_len(MIN_LEN)
+            .for_each(|((v, v0), s)| *v = v0 + s * dt);
+        p.rho[..nr]
+            .par_iter_mut()
+            .zip(&self.rho0)
+            .zip(&self.sum_rho)
+            .with_min_len(MIN_LEN)
+            .for_each(|((r, r0), s)| *r = r0 + s * dt);
+        if matches!(self.s.time_step, TimeStep::Adaptive { .. }) {
+            let body = self.s.body.map_or(0.0, |b| b.norm());
+            self.max_accel = self
+                .acc
+                .par_iter()
+                .with_min_len(MIN_LEN)
+                .map(|a| a.norm())
+                .reduce(|| body, f64::max);
+        }
+    }
+
+    /// Fills `drho` and `acc` from the current state.
+    fn evaluate(&mut self) {
+        let nr = self.n_real;
+        let eos = self.s.eos;
+        let p = &mut self.s.particles;
+        p.p[..nr]
+            .par_iter_mut()
+            .zip(&p.rho[..nr])
+            .with_min_len(MIN_LEN)
+            .for_each(|(pr, r)| *pr = eos.pressure(*r));
+        if let Some(m) = &self.s.mirrors {
+            m.rebuild(p, nr, &self.s.domain);
+        }
+        self.s.grid.build(&p.pos);
+        self.interactions += self.s.rates.compute(p, &self.s.grid, self.s.n_fluid, &mut self.drho, &mut self.acc);
+        if let Some(lj) = &self.s.lennard_jones {
+            lj.apply(p, &mut self.acc, self.s.n_fluid);
+        }
+        if let Some(g) = self.s.body {
+            self.acc.par_iter_mut().with_min_len(MIN_LEN).for_each(|a| *a += g);
+        }
+    }
+
+    /// Sorts fluid and wall particles, each group on its own, by their cell at the last build.
+    fn reorder(&mut self) {
+        let cells = self.s.grid.cell_of();
+        let (nf, nr) = (self.s.n_fluid, self.n_real);
+        for (start, end) in [(0, nf), (nf, nr)] {
+            let mut order: Vec<usize> = (start..end).collect();
+            order.sort_by_key(|&i| cells[i]);
+            self.s.particles.permute(start, &order);
+        }
+        self.s.particles.truncate(nr);
+    }
+
+    /// What summary.json holds now.
+    pub fn summary(&self) -> Summary {
+        let secs = self.wall_seconds.max(1e-12);
+        Summary {
+            case: self.s.name.clone(),
+            dimension: D,
+            particles: self.counts(),
+            steps: self.steps,
+            t_end: self.s.t_end,
+            time: self.time,
+            wall_seconds: self.wall_seconds,
+            status: if self.diagnosis.is_some() { "unstable".into() } else { "ok".into() },
+            diagnosis: self.diagnosis.clone(),
+            passes: self.s.passes.clone(),
+            interactions: self.interactions,
+            integrator: self.s.integrator.clone(),
+            walls: self.s.walls.clone(),
+            spacing: self.s.spacing,
+            smoothing_length: self.s.h,
+            sound_speed: self.s.eos.c0,
+            dt: StepStats {
+                rule: match self.s.time_step {
+                    TimeStep::Fixed(_) => "fixed",
+                    TimeStep::Adaptive { .. } => "adaptive",
+                },
+                min: if self.steps > 0 { self.dt_min } else { 0.0 },
+                max: self.dt_max,
+                limited_by: self.limited_by,
+                limits: self.limits(),
+            },
+            particle_steps_per_second: (self.counts().fluid + self.counts().wall) as f64 * self.steps as f64 / secs,
+            interactions_per_second: self.interactions as f64 / secs,
+            threads: rayon::current_num_threads(),
+            errors: self.errors.clone(),
+        }
+    }
+
+    /// Indices of the fluid and wall particles in creation order (outputs list them so).
+    pub fn creation_order(&self) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.n_real).collect();
+        order.sort_by_key(|&i| self.s.particles.id[i]);
+        order
+    }
+
+    /// Whether particle `i` is a fluid particle.
+    pub fn is_fluid(&self, i: usize) -> bool {
+        self.s.particles.kind[i] == Kind::Fluid
+    }
+}

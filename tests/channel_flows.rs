@@ -1,0 +1,107 @@
+//! Couette and Poiseuille flow at coarse resolution against their series solutions
+//! (sph_core::analytic, itself tested against the diffusion equation).
+
+mod common;
+
+use common::{case, run};
+
+/// Errors (l2_rel) at the case's reference times, with those times in units of L²/ν.
+fn errors(file: &str, overrides: &[(&str, &str)]) -> Vec<(f64, f64)> {
+    let sim = run(&case(file, overrides));
+    let t_visc = sim.reference().unwrap().viscous_time();
+    sim.summary().errors.iter().map(|e| (e.time / t_visc, e.l2_rel)).collect()
+}
+
+/// L/20, to 1.5 L²/ν; times 0.05, 0.1, 0.3, 1, 1.5 L²/ν.
+const COARSE: &[(&str, &str)] = &[
+    ("particles.spacing", "0.05"),
+    ("reference.times", "[2.5, 5.0, 15.0, 50.0, 75.0]"),
+    ("averaging.t_start", "50.0"),
+];
+
+fn assert_floors(errs: &[(f64, f64)], transient: f64, steady: f64) {
+    assert_eq!(errs.len(), 5);
+    for &(tau, e) in errs {
+        let bound = if tau >= 1.0 { steady } else { transient };
+        assert!(e <= bound, "l2_rel {e:.3e} > {bound} at t = {tau} L²/ν ({errs:?})");
+    }
+}
+
+#[test]
+fn couette_at_l20_follows_the_series() {
+    assert_floors(&errors("couette.toml", COARSE), 0.02, 0.01);
+}
+
+#[test]
+fn poiseuille_at_l20_follows_the_series() {
+    assert_floors(&errors("poiseuille.toml", COARSE), 0.02, 0.01);
+}
+
+#[test]
+fn mirror_walls_carry_the_couette_shear() {
+    let mut o = COARSE.to_vec();
+    o.push(("walls", "{ model = \"mirror\" }"));
+    assert_floors(&errors("couette.toml", &o), 0.02, 0.01);
+}
+
+#[test]
+fn rk4_gives_the_same_poiseuille_flow() {
+    let mut o = COARSE.to_vec();
+    o.push(("time.integrator", "\"rk4\""));
+    assert_floors(&errors("poiseuille.toml", &o), 0.02, 0.01);
+}
+
+#[test]
+fn lennard_jones_walls_exert_no_shear() {
+    // the known limitation: a moving Lennard-Jones wall cannot drag the fluid
+    let mut o = COARSE.to_vec();
+    o.push(("walls", "{ model = \"lennard_jones\" }"));
+    o.push(("time.t_end", "15.0"));
+    o.push(("reference.times", "[15.0]"));
+    let sim = run(&case("couette.toml", &o));
+    let f = sim.fields();
+    let max_u = f
+        .velocities
+        .chunks(2)
+        .zip(&f.kind)
+        .filter(|(_, k)| **k == 0)
+        .map(|(v, _)| v[0].abs())
+        .fold(0.0, f64::max);
+    assert!(max_u < 1e-6, "fluid moved: {max_u}");
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let c = case(
+        "poiseuille.toml",
+        &[("particles.spacing", "0.05"), ("time.t_end", "1.0"), ("reference.times", "[1.0]")],
+    );
+    let state = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| run(&c).fields())
+    };
+    let one = state(1);
+    assert!(one == state(2), "the state with 2 threads differs from 1");
+    assert!(one == state(3), "the state with 3 threads differs from 1");
+}
+
+#[test]
+fn three_dimensional_poiseuille_matches_the_2d_run() {
+    // the flow is uniform along z: at the same spacing the 3D run follows the series as the 2D one
+    let common = [
+        ("particles.spacing", "0.125"),
+        ("time.t_end", "5.0"),
+        ("reference.times", "[2.5, 5.0]"),
+        ("averaging.t_start", "5.0"),
+    ];
+    let mut three = common.to_vec();
+    three.extend([("dimension", "3"), ("forces.body", "[0.16, 0.0, 0.0]")]);
+    let e2 = run(&case("poiseuille.toml", &common)).summary().errors;
+    let e3 = run(&case("poiseuille.toml", &three)).summary().errors;
+    for (a, b) in e2.iter().zip(&e3) {
+        assert!(
+            b.l2_rel < 0.05 && (b.l2_rel - a.l2_rel).abs() < 0.2 * a.l2_rel,
+            "2D {a:?}, 3D {b:?}"
+        );
+    }
+}
