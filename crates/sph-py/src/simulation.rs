@@ -1,0 +1,295 @@
+//! `Simulation`: a case's scene, stepped from Python, its fields as numpy arrays.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use sph_core::{AnySimulation, Case};
+
+use crate::analytic::ChannelFlow;
+use crate::errors::{CaseError, case_error, io_error, with_source};
+use crate::overrides::toml_pairs;
+
+/// The solver runs without the GIL for about this long between checks for signals (Ctrl-C).
+const CHUNK: Duration = Duration::from_millis(100);
+
+/// A simulation of a case: build it with Simulation.from_file or Simulation.from_toml, advance
+/// it with step or run, read its particle fields (numpy arrays, copies of the state), the
+/// background grid's averages and the profiles and errors against the reference solution.
+///
+/// The solver runs with the GIL released, in chunks of steps, and checks for signals between
+/// them: Ctrl-C raises KeyboardInterrupt and leaves the simulation at the step it had reached,
+/// ready to go on.
+#[pyclass(name = "Simulation", module = "sph_py")]
+pub struct Simulation {
+    sim: AnySimulation,
+}
+
+#[pymethods]
+impl Simulation {
+    /// Reads the case file at `path` and builds its scene. `overrides` maps dotted keys to
+    /// values, as the CLI's --set KEY=VALUE does, e.g. {"particles.spacing": 0.05,
+    /// "reference.times": [2.5, 5.0], "walls.model": "mirror"}; values are Python bools, ints,
+    /// floats, strings, lists, dicts (inline tables) or numpy values. The case's name defaults
+    /// to the file's stem.
+    ///
+    /// Raises FileNotFoundError (or another OSError) if the file cannot be read, CaseError (a
+    /// ValueError) if the case or an override is invalid, TypeError for an override that has
+    /// no TOML form; the message is the CLI's, "<path>: <error>".
+    #[staticmethod]
+    #[pyo3(signature = (path, overrides = None))]
+    fn from_file(py: Python<'_>, path: PathBuf, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| io_error(e.kind(), with_source(&source, format!("cannot read the case file: {e}"))))?;
+        let name = path.file_stem().map_or_else(|| "case".into(), |s| s.to_string_lossy().into_owned());
+        build(py, &source, &text, overrides, &name)
+    }
+
+    /// Builds the scene of the case in the TOML `text`; `overrides` as for from_file; `name` is
+    /// the case's name unless the text has one. Raises CaseError (a ValueError) or TypeError as
+    /// from_file does, the message without a file name.
+    #[staticmethod]
+    #[pyo3(signature = (text, overrides = None, name = "case"))]
+    fn from_toml(py: Python<'_>, text: &str, overrides: Option<&Bound<'_, PyDict>>, name: &str) -> PyResult<Self> {
+        build(py, "", text, overrides, name)
+    }
+
+    /// Takes up to `n` steps (fewer if the run reaches time.t_end or goes unstable); returns the
+    /// number taken.
+    #[pyo3(signature = (n = 1))]
+    fn step(&mut self, py: Python<'_>, n: i64) -> PyResult<u64> {
+        let n = u64::try_from(n).map_err(|_| PyValueError::new_err(format!("n = {n}: must be 0 or more")))?;
+        self.advance(py, f64::INFINITY, Some(n))
+    }
+
+    /// Runs until the time `until` (default: the case's time.t_end, which it never passes), or
+    /// for at most `max_steps` steps, or until the run goes unstable (see diagnosis); returns the
+    /// number of steps taken. A time before the current one takes no step.
+    #[pyo3(signature = (until = None, max_steps = None))]
+    fn run(&mut self, py: Python<'_>, until: Option<f64>, max_steps: Option<i64>) -> PyResult<u64> {
+        let until = until.unwrap_or(f64::INFINITY);
+        if until.is_nan() {
+            return Err(PyValueError::new_err("until = nan: must be a time"));
+        }
+        let max_steps = max_steps
+            .map(|m| u64::try_from(m).map_err(|_| PyValueError::new_err(format!("max_steps = {m}: must be 0 or more"))))
+            .transpose()?;
+        self.advance(py, until, max_steps)
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.sim.time()
+    }
+
+    /// Steps taken.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.sim.steps()
+    }
+
+    /// The case's end time time.t_end (s).
+    #[getter]
+    fn t_end(&self) -> f64 {
+        self.sim.t_end()
+    }
+
+    /// Whether the run has reached time.t_end or stopped on an instability.
+    #[getter]
+    fn finished(&self) -> bool {
+        self.sim.finished()
+    }
+
+    /// Why the run stopped early (an instability), or None.
+    #[getter]
+    fn diagnosis(&self) -> Option<String> {
+        self.sim.summary().diagnosis
+    }
+
+    /// 2 or 3.
+    #[getter]
+    fn dimension(&self) -> usize {
+        self.sim.dimension()
+    }
+
+    /// Positions (m), N x dimension: fluid then wall particles, in the order they were made.
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let f = self.sim.fields();
+        rows(py, f.positions, f.dimension)
+    }
+
+    /// Velocities (m/s), N x dimension, in the order of positions.
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let f = self.sim.fields();
+        rows(py, f.velocities, f.dimension)
+    }
+
+    /// Densities (kg/m³), N, in the order of positions.
+    #[getter]
+    fn density<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.sim.fields().density)
+    }
+
+    /// Pressures (Pa), N, in the order of positions.
+    #[getter]
+    fn pressure<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.sim.fields().pressure)
+    }
+
+    /// Masses (kg), N, in the order of positions.
+    #[getter]
+    fn mass<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.sim.fields().mass)
+    }
+
+    /// Particle kinds, N (uint8): 0 fluid, 1 wall.
+    #[getter]
+    fn kind<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
+        PyArray1::from_vec(py, self.sim.fields().kind)
+    }
+
+    /// The case's reference solution (a ChannelFlow), or None.
+    #[getter]
+    fn reference(&self) -> Option<ChannelFlow> {
+        self.sim.reference().map(ChannelFlow)
+    }
+
+    /// What summary.json holds, as a dict: case, dimension, particles, steps, t_end, time,
+    /// status ("ok" or "unstable", with a diagnosis), errors (one {"time", "field", "l2_rel",
+    /// "linf_rel"} per reference time reached), the time step's figures and the run's speed.
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let json = serde_json::to_string(&self.sim.summary()).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        py.import("json")?.call_method1("loads", (json,))
+    }
+
+    /// The profiles recorded at the reference times reached so far: a list of dicts with the
+    /// time (s) and arrays y (row centre, m), u_sph (the background grid's row average of the
+    /// x-velocity, m/s), u_exact (the series at y) and particles (fluid particles in the row).
+    fn profiles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for p in self.sim.profiles() {
+            let d = PyDict::new(py);
+            d.set_item("time", p.time)?;
+            d.set_item("y", column(py, &p.rows, |r| r.y))?;
+            d.set_item("u_sph", column(py, &p.rows, |r| r.u_sph))?;
+            d.set_item("u_exact", column(py, &p.rows, |r| r.u_exact))?;
+            d.set_item("particles", column(py, &p.rows, |r| r.particles))?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    /// The background grid's cells (cases with [averaging]; None otherwise): a dict of arrays,
+    /// centre (M x dimension, m), count (fluid particles, per sample for a time average), u
+    /// (M x dimension, m/s), rho, p; the latest space averages, or with time_average the
+    /// averages over the steps from averaging.t_start on (no cells before then). Cells are in
+    /// order, axis 0 fastest.
+    #[pyo3(signature = (time_average = false))]
+    fn averages<'py>(&self, py: Python<'py>, time_average: bool) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(cells) = self.sim.averages(time_average) else {
+            return Ok(None);
+        };
+        let dim = self.sim.dimension();
+        let d = PyDict::new(py);
+        d.set_item(
+            "centre",
+            rows(py, cells.iter().flat_map(|(x, _)| x.iter().copied()).collect(), dim)?,
+        )?;
+        d.set_item("count", column(py, &cells, |(_, c)| c.count))?;
+        d.set_item("u", rows(py, cells.iter().flat_map(|(_, c)| c.u[..dim].to_vec()).collect(), dim)?)?;
+        d.set_item("rho", column(py, &cells, |(_, c)| c.rho))?;
+        d.set_item("p", column(py, &cells, |(_, c)| c.p))?;
+        Ok(Some(d))
+    }
+
+    /// The background grid's profile along y (cases with [averaging]; None otherwise): a dict of
+    /// arrays y (row centre, m), u (mean x-velocity, m/s), rho, p and count (fluid particles, per
+    /// sample for a time average), each row the mean over its non-empty cells; the latest space
+    /// averages, or with time_average those averaged in time.
+    #[pyo3(signature = (time_average = false))]
+    fn averaged_profile<'py>(&self, py: Python<'py>, time_average: bool) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(points) = self.sim.averaged_profile(time_average) else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("y", column(py, &points, |r| r.coord))?;
+        d.set_item("u", column(py, &points, |r| r.u))?;
+        d.set_item("rho", column(py, &points, |r| r.rho))?;
+        d.set_item("p", column(py, &points, |r| r.p))?;
+        d.set_item("count", column(py, &points, |r| r.count))?;
+        Ok(Some(d))
+    }
+
+    fn __repr__(&self) -> String {
+        let s = self.sim.summary();
+        format!(
+            "<Simulation {:?}: {}D, {} fluid + {} wall particles, t = {} of {} s, {} steps, {}>",
+            s.case, s.dimension, s.particles.fluid, s.particles.wall, s.time, s.t_end, s.steps, s.status
+        )
+    }
+}
+
+impl Simulation {
+    /// Runs to `until` or for `max_steps` steps, in chunks of about CHUNK without the GIL,
+    /// checking for signals between them.
+    fn advance(&mut self, py: Python<'_>, until: f64, max_steps: Option<u64>) -> PyResult<u64> {
+        let mut taken = 0;
+        loop {
+            let left = max_steps.map(|m| m - taken);
+            if left == Some(0) {
+                return Ok(taken);
+            }
+            let sim = &mut self.sim;
+            let chunk = py.detach(|| {
+                let start = Instant::now();
+                sim.run(until, left, |_, _| start.elapsed() < CHUNK)
+            });
+            taken += chunk;
+            if chunk == 0 {
+                return Ok(taken);
+            }
+            py.check_signals()?;
+        }
+    }
+}
+
+/// Parses and checks the case, then builds its scene without the GIL. A case that passes the
+/// checks but cannot be built (the core panics) is a CaseError too.
+fn build(py: Python<'_>, source: &str, text: &str, overrides: Option<&Bound<'_, PyDict>>, name: &str) -> PyResult<Simulation> {
+    let overrides = toml_pairs(source, overrides)?;
+    let case = Case::from_toml(text, &overrides).map_err(|e| case_error(source, e))?;
+    match py.detach(|| std::panic::catch_unwind(|| AnySimulation::new(&case, name))) {
+        Ok(built) => Ok(Simulation {
+            sim: built.map_err(|e| case_error(source, e))?,
+        }),
+        Err(panic) => {
+            let reason = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            Err(CaseError::new_err(with_source(
+                source,
+                format!("the scene cannot be built: {reason}"),
+            )))
+        }
+    }
+}
+
+/// A flat row-major buffer as an array of `dim` columns.
+fn rows(py: Python<'_>, flat: Vec<f64>, dim: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let n = flat.len() / dim.max(1);
+    PyArray1::from_vec(py, flat).reshape([n, dim])
+}
+
+/// One field of each item as an array.
+fn column<'py, T>(py: Python<'py>, items: &[T], field: impl Fn(&T) -> f64) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_iter(py, items.iter().map(field))
+}
