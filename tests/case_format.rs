@@ -56,6 +56,8 @@ fn bad_values_name_key_and_value() {
         ("reference.times", "[100.0]", "reference.times"),
         ("particles.smoothing_ratio", "0.5", "smoothing_ratio"),
         ("geometry.length", "0.05", "geometry.length"),
+        ("averaging.cell_size", "1e-9", "averaging.cell_size"),
+        ("particles.spacing", "1e-7", "memory"),
     ] {
         let e = err(&text(), &[(key, value)]);
         assert!(e.contains(needle), "{key}={value}: {e}");

@@ -11,7 +11,8 @@ fn write(path: &Path, text: &str) -> Result<()> {
 }
 
 /// Writes summary.json, `case.toml` (the case as run), `profile_t<time>.csv` at each reference
-/// time, `particles.csv` (final state) and, with a background grid, its time-averaged profile.
+/// time, `particles.csv` (final state), with a background grid its time-averaged profile, and
+/// for a dam break `dam_break.csv` (front Z against T, height η against τ).
 pub fn write_all(dir: &Path, case: &Case, sim: &AnySimulation, summary: &Summary) -> Result<()> {
     write(&dir.join("summary.json"), &serde_json::to_string_pretty(summary)?)?;
     write(&dir.join("case.toml"), &toml_text(case)?)?;
@@ -28,6 +29,14 @@ pub fn write_all(dir: &Path, case: &Case, sim: &AnySimulation, summary: &Summary
             writeln!(csv, "{:.9e},{:.9e},{:.9e},{:.9e},{}", r.coord, r.u, r.rho, r.p, r.count)?;
         }
         write(&dir.join("profile_time_average.csv"), &csv)?;
+    }
+    let samples = sim.probe_samples();
+    if !samples.is_empty() {
+        let mut csv = String::from("t,T,Z,tau,eta\n");
+        for p in samples {
+            writeln!(csv, "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}", p.t, p.big_t, p.z, p.tau, p.eta)?;
+        }
+        write(&dir.join("dam_break.csv"), &csv)?;
     }
     let f = sim.fields();
     let d = f.dimension;

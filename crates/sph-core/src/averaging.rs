@@ -41,6 +41,11 @@ pub struct BackgroundGrid<const D: usize> {
 }
 
 impl<const D: usize> BackgroundGrid<D> {
+    /// Number of cells of edge `cell` over `[lo, hi]`.
+    pub fn cell_count(lo: Vector<D>, hi: Vector<D>, cell: f64) -> f64 {
+        (0..D).map(|k| ((hi[k] - lo[k]) / cell).ceil().max(1.0)).product()
+    }
+
     /// Cells of edge `cell` covering `[lo, hi]` (the last cell along an axis may stick out).
     pub fn new(lo: Vector<D>, hi: Vector<D>, cell: f64, t_start: f64) -> Self {
         let mut dims = [1; D];

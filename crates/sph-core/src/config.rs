@@ -106,6 +106,27 @@ pub enum Geometry {
         #[serde(default)]
         top_wall_velocity: f64,
     },
+    /// A water column of width a against the back wall (x = 0) of an open tank with a floor
+    /// (y = 0) and a far wall (x = `tank_length`); 2D.
+    DamBreak {
+        /// Column width a (m); a whole number of spacings.
+        column_width: f64,
+        /// Column height (m) (default 2a, Martin & Moyce's n² = 2).
+        #[serde(default)]
+        column_height: Option<f64>,
+        /// Distance from the back wall to the far wall (m).
+        tank_length: f64,
+        /// Height of the side walls (m) (default twice the column height).
+        #[serde(default)]
+        tank_height: Option<f64>,
+        /// Start from hydrostatic density, p = ρ₀ g (H − y), rather than ρ₀ (default true).
+        #[serde(default = "yes")]
+        hydrostatic: bool,
+    },
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// `[particles]`: resolution.
@@ -151,6 +172,17 @@ pub enum Walls {
         /// Upper bound of Morris's extrapolation factor β (default 6: exact on the initial lattice).
         #[serde(default = "default_beta_max")]
         beta_max: f64,
+        /// Let wall particles take negative pressure. Default: yes in a closed channel, where the
+        /// pressure oscillates about zero; no with a free surface (dam break), where the wall
+        /// pressure is clamped at zero, so a wall pushes fluid away but never holds it and a
+        /// receding surface leaves no film hanging on the wall.
+        #[serde(default)]
+        suction: Option<bool>,
+        /// How wall particles get their pressure: "continuity" (their density follows the
+        /// continuity equation, as in the paper; default) or "extrapolated" (from the fluid
+        /// around them, with the hydrostatic term, Adami et al. 2012).
+        #[serde(default)]
+        pressure: WallPressure,
     },
     /// Mirror (ghost) particles, rebuilt from the fluid at each evaluation.
     Mirror {
@@ -185,6 +217,15 @@ fn default_p1() -> i32 {
 }
 fn default_p2() -> i32 {
     4
+}
+
+/// How fixed wall particles get their pressure.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum WallPressure {
+    #[default]
+    Continuity,
+    Extrapolated,
 }
 
 /// How fixed wall particles enter the viscous term.
@@ -241,22 +282,30 @@ impl IntegratorKind {
     }
 }
 
-/// `[reference]`: an analytic solution to compare with.
+/// `[reference]`: an analytic solution or an experiment to compare with.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Reference {
-    /// "couette" or "poiseuille".
+    /// "couette", "poiseuille" or "martin_moyce".
     pub solution: Solution,
-    /// Times (s) at which errors and profiles are reported.
+    /// Times (s) at which errors and profiles are reported (channel flows).
+    #[serde(default)]
     pub times: Vec<f64>,
+    /// Seconds between measurements of front and height (dam break; default √(a/g)/50).
+    #[serde(default)]
+    pub sample_interval: Option<f64>,
 }
 
-/// The analytic solutions.
+/// The references.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Solution {
+    /// Eq. 13.
     Couette,
+    /// Eq. 14.
     Poiseuille,
+    /// Martin & Moyce's (1952) collapsing column, n² = 2.
+    MartinMoyce,
 }
 
 /// `[averaging]`: the background grid.
@@ -350,6 +399,40 @@ impl Case {
             ));
         }
         match &self.geometry {
+            Geometry::DamBreak {
+                column_width,
+                column_height,
+                tank_length,
+                tank_height,
+                ..
+            } => {
+                let a = positive("geometry.column_width", *column_width)?;
+                let h = positive("geometry.column_height", column_height.unwrap_or(2.0 * a))?;
+                if positive("geometry.tank_length", *tank_length)? <= a + 2.0 * dx {
+                    return Err(Error::invalid(
+                        "geometry.tank_length",
+                        tank_length,
+                        format!("the tank must be longer than the column (geometry.column_width = {a})"),
+                    ));
+                }
+                if positive("geometry.tank_height", tank_height.unwrap_or(2.0 * h))? < h {
+                    return Err(Error::invalid(
+                        "geometry.tank_height",
+                        tank_height.unwrap_or(0.0),
+                        format!("the walls must be at least as high as the column ({h})"),
+                    ));
+                }
+                match &self.forces.gravity {
+                    Some(g) if g.len() == self.dimension && g[1] < 0.0 => {}
+                    _ => {
+                        return Err(Error::invalid(
+                            "forces.gravity",
+                            format!("{:?}", self.forces.gravity),
+                            "a dam break needs gravity along −y, e.g. [0.0, -9.81]",
+                        ));
+                    }
+                }
+            }
             Geometry::Channel {
                 width,
                 length,
@@ -424,7 +507,18 @@ impl Case {
         }
         positive("time.cfl", t.cfl)?;
         if let Some(r) = &self.reference {
-            if r.times.is_empty() {
+            let dam = matches!(self.geometry, Geometry::DamBreak { .. });
+            if dam != (r.solution == Solution::MartinMoyce) {
+                return Err(Error::invalid(
+                    "reference.solution",
+                    format!("{:?}", r.solution),
+                    "martin_moyce goes with the dam_break geometry, couette and poiseuille with the channel",
+                ));
+            }
+            if let Some(i) = r.sample_interval {
+                positive("reference.sample_interval", i)?;
+            }
+            if !dam && r.times.is_empty() {
                 return Err(Error::invalid("reference.times", "[]", "name at least one time"));
             }
             for &time in &r.times {

@@ -33,8 +33,10 @@
 pub mod analytic;
 pub mod averaging;
 pub mod config;
+pub mod dam_break;
 pub mod domain;
 pub mod error;
+pub mod geometry;
 pub mod grid;
 pub mod integrate;
 pub mod kernel;
@@ -132,6 +134,11 @@ impl AnySimulation {
     /// A profile along y of the background grid's averages.
     pub fn averaged_profile(&self, time_average: bool) -> Option<Vec<averaging::ProfilePoint>> {
         both!(self, s => s.averaging().map(|g| g.profile(1, time_average)))
+    }
+
+    /// Front and height measurements (dam break).
+    pub fn probe_samples(&self) -> &[dam_break::Sample] {
+        both!(self, s => s.probe_samples())
     }
 
     /// The reference solution, if the case has one.

@@ -79,4 +79,12 @@ pub struct Summary {
     pub threads: usize,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub errors: Vec<ErrorRecord>,
+    /// Fluid particles that passed a wall (0 expected).
+    pub particles_lost: usize,
+    /// RMS differences from an experiment over its range (dam break: "front", "height").
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub reference_errors: Vec<crate::dam_break::ReferenceError>,
+    /// RMS of the front against Martin & Moyce for T ≤ 3 (dam break).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub front_rms_t3: Option<f64>,
 }

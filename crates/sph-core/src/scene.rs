@@ -3,9 +3,10 @@
 
 use crate::analytic::ChannelFlow;
 use crate::averaging::BackgroundGrid;
-use crate::config::{Case, Geometry, NoSlipModel, Solution, ViscousTerm, Walls};
-use crate::domain::Domain;
+use crate::config::{Case, Geometry, NoSlipModel, Solution, ViscousTerm, WallPressure, Walls};
+use crate::dam_break::Probe;
 use crate::error::{Error, Result};
+use crate::geometry::Layout;
 use crate::grid::Grid;
 use crate::integrate::{Limits, Tableau};
 use crate::kernel::{Kernel, Quartic};
@@ -14,120 +15,8 @@ use crate::physics::diffusion::{DensityDiffusion, MolteniColagrossi, NoDiffusion
 use crate::physics::eos::Tait;
 use crate::physics::rates::{PairRates, Rates};
 use crate::physics::viscosity::{Artificial, Inviscid, Laminar, MorrisViscosity, Viscosity};
-use crate::physics::walls::{LennardJones, MirrorNoSlip, Mirrors, Morris, Plane, WallVelocity};
+use crate::physics::walls::{ExtrapolatedPressure, LennardJones, MirrorNoSlip, Mirrors, Morris, WallVelocity};
 use crate::simulation::{Parts, Simulation, TimeStep};
-
-/// The fluid, the wall planes and the periodic box of a geometry.
-struct Layout<const D: usize> {
-    domain: Domain<D>,
-    fluid: Vec<Vector<D>>,
-    planes: Vec<Plane<D>>,
-    /// Lattice points along each plane, one spacing apart, on the plane itself.
-    plane_points: Vec<Vec<Vector<D>>>,
-}
-
-/// The lattice of cell centres (i + ½) Δx over `counts` cells per axis, offset by `origin`.
-fn lattice<const D: usize>(origin: Vector<D>, counts: [usize; D], dx: f64) -> Vec<Vector<D>> {
-    let total: usize = counts.iter().product();
-    (0..total)
-        .map(|mut idx| {
-            let mut x = origin;
-            for k in 0..D {
-                x[k] += ((idx % counts[k]) as f64 + 0.5) * dx;
-                idx /= counts[k];
-            }
-            x
-        })
-        .collect()
-}
-
-fn channel<const D: usize>(case: &Case, dx: f64, radius: f64) -> Result<Layout<D>> {
-    let Geometry::Channel {
-        width,
-        length,
-        depth,
-        top_wall_velocity,
-    } = case.geometry;
-    let ny = (width / dx).round() as usize;
-    let whole = |key: &str, v: Option<f64>| -> Result<usize> {
-        let n = v.map_or(12, |l| (l / dx).round() as usize);
-        if (n as f64) * dx < 2.0 * radius {
-            return Err(Error::invalid(
-                key,
-                v.map_or(12.0 * dx, |l| l),
-                format!("a periodic length must hold the kernel support twice (≥ {:.4e} m)", 2.0 * radius),
-            ));
-        }
-        Ok(n)
-    };
-    let nx = whole("geometry.length", length)?;
-    let nz = whole("geometry.depth", depth.or(length))?;
-    let mut counts = [nx; D];
-    counts[1] = ny;
-    if D == 3 {
-        counts[2] = nz;
-    }
-    let mut hi = Vector::<D>::zeros();
-    for k in 0..D {
-        hi[k] = counts[k] as f64 * dx;
-    }
-    let mut periodic = [true; D];
-    periodic[1] = false;
-    let domain = Domain {
-        lo: Vector::zeros(),
-        hi,
-        periodic,
-    };
-    let fluid = lattice(Vector::zeros(), counts, dx);
-    let mut normal = Vector::<D>::zeros();
-    normal[1] = 1.0;
-    let mut top_velocity = Vector::<D>::zeros();
-    top_velocity[0] = top_wall_velocity;
-    let planes = vec![
-        Plane {
-            point: Vector::zeros(),
-            normal,
-            velocity: Vector::zeros(),
-        },
-        Plane {
-            point: normal * width,
-            normal: -normal,
-            velocity: top_velocity,
-        },
-    ];
-    let mut along = counts;
-    along[1] = 1;
-    let plane_points = planes
-        .iter()
-        .map(|w| {
-            let mut pts = lattice(w.point, along, dx);
-            pts.iter_mut().for_each(|x| x[1] = w.point[1]);
-            pts
-        })
-        .collect();
-    Ok(Layout {
-        domain,
-        fluid,
-        planes,
-        plane_points,
-    })
-}
-
-/// Layers of wall particles behind each plane, on the fluid's lattice.
-fn wall_particles<const D: usize>(layout: &Layout<D>, layers: usize, dx: f64) -> Vec<(Vector<D>, usize)> {
-    let mut out = Vec::new();
-    for (k, (plane, points)) in layout.planes.iter().zip(&layout.plane_points).enumerate() {
-        for layer in 0..layers {
-            for x in points {
-                let mut x = *x;
-                // points sit on the plane: shift them to the lattice behind it
-                x -= plane.normal * ((layer as f64 + 0.5) * dx);
-                out.push((x, k));
-            }
-        }
-    }
-    out
-}
 
 fn vector<const D: usize>(v: &Option<Vec<f64>>) -> Option<Vector<D>> {
     v.as_ref()
@@ -174,7 +63,7 @@ fn with_artificial<const D: usize, V: Viscosity<D> + 'static>(
     kernel: Quartic<D>,
     laminar: V,
     artificial: Option<Artificial>,
-    diffusion: Option<MolteniColagrossi>,
+    diffusion: Option<MolteniColagrossi<D>>,
     no_slip: NoSlipKind<D>,
 ) -> Box<dyn Rates<D>> {
     match artificial {
@@ -186,7 +75,7 @@ fn with_artificial<const D: usize, V: Viscosity<D> + 'static>(
 fn with_diffusion<const D: usize, V: Viscosity<D> + 'static>(
     kernel: Quartic<D>,
     viscosity: V,
-    diffusion: Option<MolteniColagrossi>,
+    diffusion: Option<MolteniColagrossi<D>>,
     no_slip: NoSlipKind<D>,
 ) -> Box<dyn Rates<D>> {
     match diffusion {
@@ -207,7 +96,7 @@ fn pair_rates<const D: usize>(
     kernel: Quartic<D>,
     laminar: LaminarTerm,
     artificial: Option<Artificial>,
-    diffusion: Option<MolteniColagrossi>,
+    diffusion: Option<MolteniColagrossi<D>>,
     no_slip: NoSlipKind<D>,
 ) -> Box<dyn Rates<D>> {
     match (laminar, artificial) {
@@ -230,28 +119,58 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     let nu = case.fluid.viscosity;
     let eos = Tait::new(rho0, c0, case.fluid.gamma);
     let mass = rho0 * dx.powi(D as i32);
-    let layout = match case.geometry {
-        Geometry::Channel { .. } => channel::<D>(case, dx, radius)?,
-    };
+    let layout = Layout::<D>::new(case, dx, radius)?;
     let mut passes = vec!["equation_of_state".to_string()];
+    let gravity = vector::<D>(&case.forces.gravity);
+
+    // a hydrostatic start: p = ρ₀ |g| (H − y) in the column and in the walls beside and below it
+    let hydrostatic = match case.geometry {
+        Geometry::DamBreak {
+            column_width,
+            column_height,
+            hydrostatic: true,
+            ..
+        } => {
+            let g = gravity.map_or(0.0, |g| g.norm());
+            Some((column_width, column_height.unwrap_or(2.0 * column_width), g))
+        }
+        _ => None,
+    };
+    let start_density = |x: &Vector<D>| match hydrostatic {
+        Some((a, height, g)) if x[0] <= a => eos.density(rho0 * g * (height - x[1]).max(0.0)),
+        _ => rho0,
+    };
 
     let mut particles = Particles::<D>::default();
     for x in &layout.fluid {
-        particles.push(Kind::Fluid, *x, Vector::zeros(), rho0, mass, NO_PLANE);
+        particles.push(Kind::Fluid, *x, Vector::zeros(), start_density(x), mass, NO_PLANE);
     }
     let n_fluid = particles.len();
     let (mut mirrors, mut lennard_jones, mut no_slip) = (None, None, NoSlipKind::WallVelocity);
+    let mut wall_suction = false;
+    let mut extrapolated = None;
     let mut margin = radius;
     let walls = match &case.walls {
         Walls::FixedParticles {
             layers,
             no_slip: model,
             beta_max,
+            suction,
+            pressure,
         } => {
+            let channel = matches!(case.geometry, Geometry::Channel { .. });
+            wall_suction = suction.unwrap_or(channel);
+            if *pressure == WallPressure::Extrapolated {
+                extrapolated = Some(ExtrapolatedPressure {
+                    kernel,
+                    gravity: gravity.unwrap_or_else(Vector::zeros),
+                });
+                passes.push("extrapolated_wall_pressure".into());
+            }
             let layers = layers.unwrap_or((radius / dx - 1e-9).ceil() as usize);
             margin = margin.max(layers as f64 * dx);
-            for (x, k) in wall_particles(&layout, layers, dx) {
-                particles.push(Kind::Wall, x, layout.planes[k].velocity, rho0, mass, k as u32);
+            for (x, k) in layout.wall_particles(layers, dx) {
+                particles.push(Kind::Wall, x, layout.planes[k].velocity, start_density(&x), mass, k as u32);
             }
             passes.push("fixed_wall_particles".into());
             if *model == NoSlipModel::Morris {
@@ -278,7 +197,8 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
             "mirror"
         }
         Walls::LennardJones { strength, r0, p1, p2 } => {
-            let points = layout.plane_points.concat();
+            // points half a spacing apart, so that no gap between two is wider than r₀ = Δx/2
+            let points = layout.plane_points(0.5 * dx);
             let r0 = r0.unwrap_or(0.5 * dx);
             lennard_jones = Some(LennardJones::new(
                 points,
@@ -301,7 +221,8 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     };
     let st = &case.stabilisation;
     let artificial = (st.artificial_viscosity > 0.0).then(|| Artificial::new(st.artificial_viscosity, c0, h));
-    let diffusion = (st.density_diffusion > 0.0).then(|| MolteniColagrossi::new(st.density_diffusion, h, c0));
+    let diffusion = (st.density_diffusion > 0.0)
+        .then(|| MolteniColagrossi::new(st.density_diffusion, h, c0, rho0, gravity.unwrap_or_else(Vector::zeros)));
     let rates = pair_rates(kernel, laminar, artificial, diffusion, no_slip);
     let insert_at = 1;
     for (i, name) in rates.names().into_iter().enumerate() {
@@ -309,7 +230,6 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     }
 
     let body = vector::<D>(&case.forces.body);
-    let gravity = vector::<D>(&case.forces.gravity);
     if body.is_some() {
         passes.push("body_force".into());
     }
@@ -341,53 +261,58 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         None => TimeStep::Adaptive { cfl: case.time.cfl },
     };
 
-    let reference = match &case.reference {
-        None => None,
-        Some(r) => {
-            let Geometry::Channel {
+    let (reference, probe) = match (&case.reference, &case.geometry) {
+        (None, _) => (None, None),
+        (
+            Some(r),
+            Geometry::Channel {
                 width, top_wall_velocity, ..
-            } = case.geometry;
-            let force = case.forces.body.as_ref().map_or(0.0, |b| b[0]);
-            let flow = match r.solution {
-                Solution::Couette => {
-                    if top_wall_velocity == 0.0 {
-                        return Err(Error::invalid(
-                            "geometry.top_wall_velocity",
-                            0,
-                            "the Couette reference needs a moving upper plate",
-                        ));
-                    }
-                    if force != 0.0 || gravity.is_some() {
-                        return Err(Error::invalid("forces", "(set)", "the Couette reference has no body force"));
-                    }
-                    ChannelFlow::Couette {
-                        width,
-                        u0: top_wall_velocity,
-                        nu,
-                    }
-                }
-                Solution::Poiseuille => {
-                    if force == 0.0 || top_wall_velocity != 0.0 || gravity.is_some() {
-                        return Err(Error::invalid(
-                            "forces.body",
-                            format!("{:?}", case.forces.body),
-                            "the Poiseuille reference needs a body force along x, resting plates and no gravity",
-                        ));
-                    }
-                    ChannelFlow::Poiseuille { width, force, nu }
-                }
+            },
+        ) => (
+            Some((channel_flow(case, r.solution, *width, *top_wall_velocity)?, r.times.clone())),
+            None,
+        ),
+        (
+            Some(r),
+            Geometry::DamBreak {
+                column_width,
+                column_height,
+                ..
+            },
+        ) => {
+            let g = gravity.map_or(0.0, |g| g.norm());
+            let probe = Probe {
+                column_width: *column_width,
+                column_height: column_height.unwrap_or(2.0 * column_width),
+                gravity: g,
+                spacing: dx,
+                interval: r.sample_interval.unwrap_or((column_width / g).sqrt() / 50.0),
+                samples: Vec::new(),
             };
-            if nu <= 0.0 {
-                return Err(Error::invalid("fluid.viscosity", nu, "the channel references need a viscous fluid"));
-            }
-            Some((flow, r.times.clone()))
+            passes.push("front_and_height_probe".into());
+            (None, Some(probe))
         }
     };
 
-    let averaging = case.averaging.as_ref().map(|a| {
-        passes.push("background_grid".into());
-        BackgroundGrid::new(layout.domain.lo, layout.domain.hi, a.cell_size.unwrap_or(dx), a.t_start)
-    });
+    let averaging = match &case.averaging {
+        None => None,
+        Some(a) => {
+            let cell = a.cell_size.unwrap_or(dx);
+            let cells = BackgroundGrid::<D>::cell_count(layout.domain.lo, layout.domain.hi, cell);
+            if cells > 1e8 {
+                return Err(Error::invalid(
+                    "averaging.cell_size",
+                    cell,
+                    format!(
+                        "would make {cells:.2e} cells; choose at least {:.3e}",
+                        cell * (cells / 1e8).powf(1.0 / D as f64)
+                    ),
+                ));
+            }
+            passes.push("background_grid".into());
+            Some(BackgroundGrid::new(layout.domain.lo, layout.domain.hi, cell, a.t_start))
+        }
+    };
 
     let grid = Grid::new(layout.domain, radius, margin + dx);
     Ok(Simulation::new(Parts {
@@ -397,6 +322,8 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         domain: layout.domain,
         grid,
         eos,
+        wall_suction,
+        extrapolated,
         h,
         spacing: dx,
         nu,
@@ -411,6 +338,38 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         t_end: case.time.t_end,
         averaging,
         reference,
+        probe,
+        planes: layout.planes,
         passes,
     }))
+}
+
+/// The series solution a channel case names.
+fn channel_flow(case: &Case, solution: Solution, width: f64, top_wall_velocity: f64) -> Result<ChannelFlow> {
+    let nu = case.fluid.viscosity;
+    if nu <= 0.0 {
+        return Err(Error::invalid("fluid.viscosity", nu, "the channel references need a viscous fluid"));
+    }
+    let force = case.forces.body.as_ref().map_or(0.0, |b| b[0]);
+    let gravity = case.forces.gravity.is_some();
+    match solution {
+        Solution::Couette if top_wall_velocity == 0.0 => Err(Error::invalid(
+            "geometry.top_wall_velocity",
+            0,
+            "the Couette reference needs a moving upper plate",
+        )),
+        Solution::Couette if force != 0.0 || gravity => Err(Error::invalid("forces", "(set)", "the Couette reference has no body force")),
+        Solution::Couette => Ok(ChannelFlow::Couette {
+            width,
+            u0: top_wall_velocity,
+            nu,
+        }),
+        Solution::Poiseuille if force == 0.0 || top_wall_velocity != 0.0 || gravity => Err(Error::invalid(
+            "forces.body",
+            format!("{:?}", case.forces.body),
+            "the Poiseuille reference needs a body force along x, resting plates and no gravity",
+        )),
+        Solution::Poiseuille => Ok(ChannelFlow::Poiseuille { width, force, nu }),
+        Solution::MartinMoyce => unreachable!("validated: martin_moyce goes with the dam break"),
+    }
 }

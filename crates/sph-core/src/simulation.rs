@@ -9,13 +9,15 @@ use rayon::prelude::*;
 
 use crate::analytic::ChannelFlow;
 use crate::averaging::BackgroundGrid;
+use crate::dam_break::{Probe, Sample};
 use crate::domain::Domain;
 use crate::grid::Grid;
 use crate::integrate::{Limits, Tableau};
+use crate::kernel::Quartic;
 use crate::particles::{Kind, Particles, Vector};
 use crate::physics::eos::Tait;
 use crate::physics::rates::Rates;
-use crate::physics::walls::{LennardJones, Mirrors};
+use crate::physics::walls::{ExtrapolatedPressure, LennardJones, Mirrors, Plane};
 use crate::report::{Counts, ErrorRecord, Profile, ProfileRow, StepStats, Summary};
 
 /// How dt is chosen.
@@ -36,6 +38,10 @@ pub struct Parts<const D: usize> {
     pub domain: Domain<D>,
     pub grid: Grid<D>,
     pub eos: Tait,
+    /// Whether wall particles may take negative pressure (and so pull fluid onto the wall).
+    pub wall_suction: bool,
+    /// Wall pressure from the fluid (Adami et al. 2012) instead of from continuity.
+    pub extrapolated: Option<ExtrapolatedPressure<D, Quartic<D>>>,
     pub h: f64,
     pub spacing: f64,
     pub nu: f64,
@@ -51,6 +57,10 @@ pub struct Parts<const D: usize> {
     pub averaging: Option<BackgroundGrid<D>>,
     /// The reference solution and the times to report at.
     pub reference: Option<(ChannelFlow, Vec<f64>)>,
+    /// Front and height measurements (dam break).
+    pub probe: Option<Probe>,
+    /// The walls: a fluid particle behind one has passed it and counts as lost.
+    pub planes: Vec<Plane<D>>,
     pub passes: Vec<String>,
 }
 
@@ -80,6 +90,8 @@ pub struct Simulation<const D: usize> {
     limited_by: &'static str,
     /// Private grid for profiles when the scene has no background grid.
     profile_grid: Option<BackgroundGrid<D>>,
+    /// By creation index: whether the fluid particle has ever been behind a wall.
+    lost: Vec<bool>,
 }
 
 /// Per-particle updates are split into rayon tasks of at least this many particles: they are
@@ -124,6 +136,7 @@ impl<const D: usize> Simulation<D> {
             dt_max: 0.0,
             limited_by: "none",
             profile_grid,
+            lost: vec![false; n_fluid],
             s: parts,
         }
     }
@@ -223,6 +236,9 @@ impl<const D: usize> Simulation<D> {
 
     /// One step, not past `until` nor the next reference time.
     fn step_to(&mut self, until: f64) {
+        if self.steps == 0 {
+            self.probe();
+        }
         let mut target = until;
         if let Some(&t) = self.s.reference.as_ref().and_then(|(_, times)| times.get(self.next_report)) {
             target = target.min(t);
@@ -252,11 +268,44 @@ impl<const D: usize> Simulation<D> {
             avg.sample(&self.s.particles, self.time);
         }
         self.report();
+        self.probe();
     }
 
-    /// The monitors: the first non-finite field of a fluid particle.
-    fn check(&self) -> Option<String> {
+    /// Measures front and height if the scene has a probe and a sample is due.
+    fn probe(&mut self) {
+        if let Some(probe) = &mut self.s.probe
+            && probe.due(self.time)
+        {
+            self.s.particles.truncate(self.n_real);
+            self.s.grid.build(&self.s.particles.pos);
+            probe.sample(&self.s.particles, &self.s.grid, self.s.n_fluid, self.time);
+        }
+    }
+
+    /// Front and height measurements so far (dam break).
+    pub fn probe_samples(&self) -> &[Sample] {
+        self.s.probe.as_ref().map_or(&[], |p| &p.samples)
+    }
+
+    /// Fluid particles that have been behind a wall at the end of some step.
+    pub fn particles_lost(&self) -> usize {
+        self.lost.iter().filter(|&&l| l).count()
+    }
+
+    /// The monitors: marks fluid particles behind a wall as lost, and returns the first
+    /// non-finite field of a fluid particle.
+    fn check(&mut self) -> Option<String> {
         let p = &self.s.particles;
+        let planes = &self.s.planes;
+        let behind: Vec<u32> = (0..self.s.n_fluid)
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .filter(|&i| planes.iter().any(|w| w.distance(&p.pos[i]) < 0.0))
+            .map(|i| p.id[i])
+            .collect();
+        for id in behind {
+            self.lost[id as usize] = true;
+        }
         (0..self.s.n_fluid)
             .into_par_iter()
             .with_min_len(MIN_LEN)
@@ -433,18 +482,27 @@ impl<const D: usize> Simulation<D> {
 
     /// Fills `drho` and `acc` from the current state.
     fn evaluate(&mut self) {
-        let nr = self.n_real;
+        let (nf, nr) = (self.s.n_fluid, self.n_real);
         let eos = self.s.eos;
         let p = &mut self.s.particles;
-        p.p[..nr]
+        p.p[..nf]
             .par_iter_mut()
-            .zip(&p.rho[..nr])
+            .zip(&p.rho[..nf])
             .with_min_len(MIN_LEN)
             .for_each(|(pr, r)| *pr = eos.pressure(*r));
+        let floor = if self.s.wall_suction { f64::NEG_INFINITY } else { 0.0 };
+        p.p[nf..nr]
+            .par_iter_mut()
+            .zip(&p.rho[nf..nr])
+            .with_min_len(MIN_LEN)
+            .for_each(|(pr, r)| *pr = eos.pressure(*r).max(floor));
         if let Some(m) = &self.s.mirrors {
             m.rebuild(p, nr, &self.s.domain);
         }
         self.s.grid.build(&p.pos);
+        if let Some(e) = &self.s.extrapolated {
+            e.apply(p, &self.s.grid, nf, nr, &eos, floor);
+        }
         self.interactions += self.s.rates.compute(p, &self.s.grid, self.s.n_fluid, &mut self.drho, &mut self.acc);
         if let Some(lj) = &self.s.lennard_jones {
             lj.apply(p, &mut self.acc, self.s.n_fluid);
@@ -500,6 +558,9 @@ impl<const D: usize> Simulation<D> {
             interactions_per_second: self.interactions as f64 / secs,
             threads: rayon::current_num_threads(),
             errors: self.errors.clone(),
+            particles_lost: self.particles_lost(),
+            reference_errors: self.s.probe.as_ref().map_or_else(Vec::new, |p| p.reference_errors()),
+            front_rms_t3: self.s.probe.as_ref().and_then(|p| p.front_rms_upto(3.0)),
         }
     }
 

@@ -1,6 +1,7 @@
 //! Density diffusion terms of the continuity equation (δ-SPH).
 
 use super::Pair;
+use crate::particles::Vector;
 
 /// A diffusive contribution to dρₐ/dt from the pair (a, b).
 pub trait DensityDiffusion<const D: usize>: Send + Sync {
@@ -23,30 +24,37 @@ impl<const D: usize> DensityDiffusion<D> for NoDiffusion {
 }
 
 /// Molteni & Colagrossi (2009): dρₐ/dt += δ h c₀ ∇²ρ, discretised as
-/// 2 δ h c₀ Σ_b (m_b/ρ_b) (ρₐ − ρ_b) (rₐ_b · ∇ₐWₐ_b) / (rₐ_b² + η²).
+/// 2 δ h c₀ Σ_b (m_b/ρ_b) ψₐ_b (rₐ_b · ∇ₐWₐ_b) / (rₐ_b² + η²),
+/// with ψₐ_b = (ρₐ − ρ_b) − ρ₀ g · rₐ_b / c₀²: under gravity only the departure from the
+/// hydrostatic density difference diffuses (Fourtakas et al. 2019), or the term would wear the
+/// hydrostatic profile down.
 #[derive(Clone, Copy, Debug)]
-pub struct MolteniColagrossi {
+pub struct MolteniColagrossi<const D: usize> {
     /// 2 δ h c₀
     coef: f64,
     eta2: f64,
+    /// ρ₀ g / c₀²
+    hydrostatic: Vector<D>,
 }
 
-impl MolteniColagrossi {
-    pub fn new(delta: f64, h: f64, c0: f64) -> Self {
+impl<const D: usize> MolteniColagrossi<D> {
+    pub fn new(delta: f64, h: f64, c0: f64, rho0: f64, gravity: Vector<D>) -> Self {
         Self {
             coef: 2.0 * delta * h * c0,
             eta2: 1e-4 * h * h,
+            hydrostatic: gravity * (rho0 / (c0 * c0)),
         }
     }
 }
 
-impl<const D: usize> DensityDiffusion<D> for MolteniColagrossi {
+impl<const D: usize> DensityDiffusion<D> for MolteniColagrossi<D> {
     fn names(&self) -> Vec<&'static str> {
         vec!["density_diffusion"]
     }
     #[inline(always)]
     fn drho(&self, p: &Pair<D>) -> f64 {
-        self.coef * p.m_b / p.rho_b * (p.rho_a - p.rho_b) * p.r_ab.dot(&p.grad) / (p.r2 + self.eta2)
+        let psi = p.rho_a - p.rho_b - self.hydrostatic.dot(&p.r_ab);
+        self.coef * p.m_b / p.rho_b * psi * p.r_ab.dot(&p.grad) / (p.r2 + self.eta2)
     }
 }
 
@@ -54,7 +62,6 @@ impl<const D: usize> DensityDiffusion<D> for MolteniColagrossi {
 mod tests {
     use super::*;
     use crate::kernel::{Kernel, Quartic};
-    use crate::particles::Vector;
 
     #[test]
     fn approximates_delta_h_c0_times_the_laplacian() {
@@ -63,7 +70,7 @@ mod tests {
         let h = 1.2 * dx;
         let k = Quartic::<2>::new(h);
         let (delta, c0) = (0.1, 20.0);
-        let term = MolteniColagrossi::new(delta, h, c0);
+        let term = MolteniColagrossi::<2>::new(delta, h, c0, 1000.0, Vector::zeros());
         let rho = |y: f64| 1000.0 + y * y;
         let mut sum = 0.0;
         for i in -5i32..=5 {
@@ -89,5 +96,26 @@ mod tests {
         }
         let expected = delta * h * c0 * 2.0;
         assert!((sum / expected - 1.0).abs() < 0.02, "{sum} vs {expected}");
+    }
+
+    #[test]
+    fn leaves_the_hydrostatic_profile_alone() {
+        // ρ = ρ₀ (1 − g y / c₀²) to first order: the corrected term vanishes pair by pair
+        let (rho0, c0, g) = (1000.0, 20.0, 9.81);
+        let term = MolteniColagrossi::<2>::new(0.1, 0.01, c0, rho0, Vector::<2>::new(0.0, -g));
+        let rho = |y: f64| rho0 * (1.0 - g * y / (c0 * c0));
+        let r_ab = Vector::<2>::new(0.003, -0.007);
+        let pair = Pair {
+            r_ab,
+            r2: r_ab.norm_squared(),
+            grad: r_ab * -100.0,
+            v_ab: Vector::zeros(),
+            rho_a: rho(0.0),
+            rho_b: rho(0.007),
+            m_b: 0.01,
+        };
+        assert!(term.drho(&pair).abs() < 1e-12);
+        let plain = MolteniColagrossi::<2>::new(0.1, 0.01, c0, rho0, Vector::zeros());
+        assert!(plain.drho(&pair).abs() > 1e-6);
     }
 }

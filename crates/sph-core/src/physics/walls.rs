@@ -311,3 +311,48 @@ mod tests {
         assert_eq!(acc[1], Vector::<2>::zeros());
     }
 }
+
+/// Adami, Hu & Adams (2012): the pressure of a fixed wall particle w extrapolated from the
+/// fluid around it, with the hydrostatic part of the wall's acceleration relative to gravity,
+/// p_w = [Σ_f p_f W_wf + (g − a_w) · Σ_f ρ_f (x_w − x_f) W_wf] / Σ_f W_wf,
+/// and its density from the equation of state; a wall particle with no fluid near has p = 0.
+#[derive(Clone, Debug)]
+pub struct ExtrapolatedPressure<const D: usize, K> {
+    pub kernel: K,
+    /// g − a_w (the walls do not accelerate).
+    pub gravity: Vector<D>,
+}
+
+impl<const D: usize, K: crate::kernel::Kernel> ExtrapolatedPressure<D, K> {
+    /// Sets pressure and density of the wall particles `n_fluid..n_real` from the fluid
+    /// particles (whose pressures are already set); `grid` holds all particles.
+    pub fn apply(&self, particles: &mut Particles<D>, grid: &Grid<D>, n_fluid: usize, n_real: usize, eos: &super::eos::Tait, floor: f64) {
+        let (pos, rho, kind, p) = (&particles.pos, &particles.rho, &particles.kind, &particles.p);
+        let wall: Vec<f64> = (n_fluid..n_real)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|w| {
+                let (mut sum_w, mut sum_p) = (0.0, 0.0);
+                grid.for_each_neighbour(&pos[w], pos, |f, d, r2| {
+                    if kind[f] == Kind::Fluid {
+                        let weight = self.kernel.w(r2.sqrt());
+                        sum_w += weight;
+                        sum_p += (p[f] + rho[f] * self.gravity.dot(&d)) * weight;
+                    }
+                });
+                if sum_w > 0.0 {
+                    (sum_p / sum_w).max(floor)
+                } else {
+                    0.0f64.max(floor)
+                }
+            })
+            .collect();
+        // keep 1 + p/B positive, so that the density stays finite
+        let lowest = -0.5 * eos.rho0 * eos.c0 * eos.c0 / eos.gamma;
+        for (i, pw) in wall.into_iter().enumerate() {
+            let pw = pw.max(lowest);
+            particles.p[n_fluid + i] = pw;
+            particles.rho[n_fluid + i] = eos.density(pw);
+        }
+    }
+}

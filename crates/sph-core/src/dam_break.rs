@@ -1,0 +1,225 @@
+//! Measurements of a collapsing water column, and their comparison with Martin & Moyce (1952).
+//!
+//! Detection rules (positions are particle centres; a particle stands for a Δx-wide cell, so
+//! each measured edge is the outermost centre plus Δx/2):
+//! - surge front: the largest x of a fluid particle with at least [`MIN_NEIGHBOURS`] fluid
+//!   neighbours within 2Δx, so that a lone splashed particle does not count;
+//!   Z = (x + Δx/2) / a against T = t √(2g/a);
+//! - residual column height: the largest y of such a particle in the first two particle columns
+//!   at the back wall (x < 2Δx); η = (y + Δx/2) / (2a) against τ = t √(g/a).
+
+use serde::Serialize;
+
+use crate::grid::Grid;
+use crate::particles::{Kind, Particles, Vector};
+
+/// Fluid neighbours within 2Δx that make a particle part of the bulk.
+pub const MIN_NEIGHBOURS: usize = 3;
+
+/// One measurement.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Sample {
+    pub t: f64,
+    /// t √(2g/a)
+    pub big_t: f64,
+    /// x_front / a
+    pub z: f64,
+    /// t √(g/a)
+    pub tau: f64,
+    /// h / (2a)
+    pub eta: f64,
+}
+
+/// An RMS difference from an experiment over its range of times.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReferenceError {
+    pub name: String,
+    pub rms: f64,
+    /// The experiment's first and last time (T for the front, τ for the height).
+    pub range: [f64; 2],
+}
+
+/// (time, value) pairs of an experiment.
+pub type Series = Vec<(f64, f64)>;
+
+fn parse(text: &str) -> Series {
+    text.lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty())
+        .skip(1)
+        .map(|l| {
+            let mut f = l
+                .split(',')
+                .map(|v| v.trim().parse::<f64>().expect("the reference data are numbers"));
+            (f.next().expect("a time column"), f.next().expect("a value column"))
+        })
+        .collect()
+}
+
+/// Martin & Moyce's surge front, (T, Z), n² = 2.
+pub fn martin_moyce_front() -> Series {
+    parse(include_str!("../../../validation/dam_break/martin_moyce_1952_front.csv"))
+}
+
+/// Martin & Moyce's residual column height, (τ, η), n² = 2.
+pub fn martin_moyce_height() -> Series {
+    parse(include_str!("../../../validation/dam_break/martin_moyce_1952_height.csv"))
+}
+
+/// The measurements of a run, taken every `interval` seconds.
+#[derive(Clone, Debug)]
+pub struct Probe {
+    pub column_width: f64,
+    pub column_height: f64,
+    pub gravity: f64,
+    pub spacing: f64,
+    pub interval: f64,
+    pub samples: Vec<Sample>,
+}
+
+impl Probe {
+    /// Whether a sample is due at time `t`.
+    pub fn due(&self, t: f64) -> bool {
+        self.samples.last().is_none_or(|s| t >= s.t + self.interval * (1.0 - 1e-9))
+    }
+
+    /// Measures front and height now. `grid` must hold the particles' current cells.
+    pub fn sample<const D: usize>(&mut self, particles: &Particles<D>, grid: &Grid<D>, n_fluid: usize, t: f64) {
+        let r2 = (2.0 * self.spacing).powi(2);
+        let in_bulk = |i: usize| {
+            let mut n = 0;
+            grid.for_each_neighbour(&particles.pos[i], &particles.pos, |j, _, d2| {
+                if j != i && d2 < r2 && particles.kind[j] == Kind::Fluid {
+                    n += 1;
+                }
+            });
+            n >= MIN_NEIGHBOURS
+        };
+        let edge = |coord: usize, filter: &dyn Fn(&Vector<D>) -> bool| -> f64 {
+            let mut order: Vec<usize> = (0..n_fluid).filter(|&i| filter(&particles.pos[i])).collect();
+            order.sort_by(|&a, &b| particles.pos[b][coord].total_cmp(&particles.pos[a][coord]));
+            order
+                .into_iter()
+                .find(|&i| in_bulk(i))
+                .map_or(0.0, |i| particles.pos[i][coord] + 0.5 * self.spacing)
+        };
+        let front = edge(0, &|_| true);
+        let height = edge(1, &|x| x[0] < 2.0 * self.spacing);
+        let a = self.column_width;
+        let g = self.gravity;
+        self.samples.push(Sample {
+            t,
+            big_t: t * (2.0 * g / a).sqrt(),
+            z: front / a,
+            tau: t * (g / a).sqrt(),
+            eta: height / self.column_height,
+        });
+    }
+
+    /// RMS of (measured − experiment) at the experiment's times within `upto` and the samples'
+    /// span, the measurement linearly interpolated; None if the run does not cover the range.
+    fn rms(&self, data: &Series, time: fn(&Sample) -> f64, value: fn(&Sample) -> f64, upto: f64) -> Option<(f64, [f64; 2])> {
+        let points: Vec<&(f64, f64)> = data.iter().filter(|(t, _)| *t <= upto).collect();
+        let last = self.samples.last().map(time)?;
+        let (first_t, last_t) = (points.first()?.0, points.last()?.0);
+        if last < last_t {
+            return None;
+        }
+        let mut sum = 0.0;
+        for &&(t, v) in &points {
+            let k = self.samples.partition_point(|s| time(s) < t);
+            let m = if k == 0 {
+                value(&self.samples[0])
+            } else {
+                let (s0, s1) = (&self.samples[k - 1], &self.samples[k.min(self.samples.len() - 1)]);
+                let (t0, t1) = (time(s0), time(s1));
+                let w = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
+                value(s0) + w * (value(s1) - value(s0))
+            };
+            sum += (m - v).powi(2);
+        }
+        Some(((sum / points.len() as f64).sqrt(), [first_t, last_t]))
+    }
+
+    /// `front` and `height` against Martin & Moyce over the experiment's range (those the run
+    /// covers).
+    pub fn reference_errors(&self) -> Vec<ReferenceError> {
+        let mut out = Vec::new();
+        if let Some((rms, range)) = self.rms(&martin_moyce_front(), |s| s.big_t, |s| s.z, f64::INFINITY) {
+            out.push(ReferenceError {
+                name: "front".into(),
+                rms,
+                range,
+            });
+        }
+        if let Some((rms, range)) = self.rms(&martin_moyce_height(), |s| s.tau, |s| s.eta, f64::INFINITY) {
+            out.push(ReferenceError {
+                name: "height".into(),
+                rms,
+                range,
+            });
+        }
+        out
+    }
+
+    /// RMS of the front against the experiment for T ≤ `upto`.
+    pub fn front_rms_upto(&self, upto: f64) -> Option<f64> {
+        self.rms(&martin_moyce_front(), |s| s.big_t, |s| s.z, upto).map(|r| r.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_data_are_compiled_in() {
+        let f = martin_moyce_front();
+        assert_eq!(f.first(), Some(&(0.0, 1.0)));
+        assert_eq!(f.last(), Some(&(3.33, 4.11)));
+        let h = martin_moyce_height();
+        assert_eq!(h.len(), 17);
+        assert_eq!(h[0], (0.56, 0.94));
+    }
+
+    #[test]
+    fn rms_interpolates_and_needs_the_whole_range() {
+        let mut p = Probe {
+            column_width: 1.0,
+            column_height: 2.0,
+            gravity: 1.0,
+            spacing: 0.1,
+            interval: 0.1,
+            samples: Vec::new(),
+        };
+        // a measurement that is exactly the experiment plus 0.1
+        let data = martin_moyce_front();
+        for w in data.windows(2) {
+            for k in 0..4 {
+                let t = w[0].0 + (w[1].0 - w[0].0) * k as f64 / 4.0;
+                let z = w[0].1 + (w[1].1 - w[0].1) * k as f64 / 4.0 + 0.1;
+                p.samples.push(Sample {
+                    t,
+                    big_t: t,
+                    z,
+                    tau: t,
+                    eta: 0.0,
+                });
+            }
+        }
+        assert!(
+            p.rms(&data, |s| s.big_t, |s| s.z, f64::INFINITY).is_none(),
+            "the last point is not covered"
+        );
+        let (t, z) = *data.last().unwrap();
+        p.samples.push(Sample {
+            t,
+            big_t: t,
+            z: z + 0.1,
+            tau: t,
+            eta: 0.0,
+        });
+        let (rms, range) = p.rms(&data, |s| s.big_t, |s| s.z, f64::INFINITY).unwrap();
+        assert!((rms - 0.1).abs() < 1e-9, "{rms}");
+        assert_eq!(range, [0.0, 3.33]);
+    }
+}

@@ -1,0 +1,70 @@
+#!/usr/bin/env python3
+"""Resolution, time-step, wall-treatment and integrator studies of the channel cases.
+
+Runs `sph` (target/release/sph; build it first with `cargo build --release`) on
+cases/couette.toml and cases/poiseuille.toml and prints Markdown tables of l2_rel at each
+reference time with particles, steps and wall time. Usage:
+
+    scripts/channel_study.py [resolution|timestep|walls|all] [--out DIR]
+"""
+import argparse
+import json
+import subprocess
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SPH = ROOT / "target" / "release" / "sph"
+
+
+def run(case, out, sets):
+    args = [str(SPH), "run", str(ROOT / "cases" / f"{case}.toml"), "--quiet", "--out", str(out)]
+    for s in sets:
+        args += ["--set", s]
+    subprocess.run(args, check=False)
+    return json.loads((out / "summary.json").read_text())
+
+
+def table(title, rows):
+    print(f"\n### {title}\n")
+    times = [e["time"] for e in rows[0][1].get("errors", [])]
+    head = ["run", "particles (fluid+wall)", "steps", "dt (s)", "wall (s)", "status"] + [f"l2_rel t={t:g}" for t in times]
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for label, s in rows:
+        errs = {e["time"]: e["l2_rel"] for e in s.get("errors", [])}
+        cells = [label, f'{s["particles"]["fluid"]}+{s["particles"]["wall"]}', str(s["steps"]), f'{s["dt"]["max"]:.3g}', f'{s["wall_seconds"]:.1f}', s["status"]]
+        cells += [f"{errs[t]:.2e}" if t in errs else "—" for t in times]
+        print("| " + " | ".join(cells) + " |")
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("study", nargs="?", default="all", choices=["resolution", "timestep", "walls", "all"])
+    p.add_argument("--out", default=str(ROOT / "out" / "study"))
+    a = p.parse_args()
+    out = Path(a.out)
+    for case in ["couette", "poiseuille"]:
+        if a.study in ("resolution", "all"):
+            rows = []
+            for n in [20, 30, 40, 50, 60]:
+                rows.append((f"L/{n}", run(case, out / f"{case}_res{n}", [f"particles.spacing={1.0 / n!r}"])))
+            table(f"{case}: resolution (adaptive dt, fixed wall particles, predictor-corrector)", rows)
+        if a.study in ("timestep", "all"):
+            rows = []
+            for k, label in [(1, "dt"), (2, "dt/2"), (4, "dt/4")]:
+                rows.append((f"{label} = {6e-4 / k:.3g}", run(case, out / f"{case}_dt{k}", [f"time.dt={6e-4 / k!r}"])))
+            table(f"{case}: time step at L/50", rows)
+        if a.study in ("walls", "all"):
+            rows = [
+                ("fixed particles, PC", run(case, out / f"{case}_fixed", [])),
+                ("mirror, PC", run(case, out / f"{case}_mirror", ["walls.model=mirror"])),
+                ("Lennard-Jones, PC", run(case, out / f"{case}_lj", ["walls.model=lennard_jones"])),
+                ("fixed particles, RK4", run(case, out / f"{case}_rk4", ["time.integrator=rk4"])),
+                ("fixed, Monaghan eq. 10 (lattice K)", run(case, out / f"{case}_monaghan", ["fluid.viscous_term=monaghan"])),
+                ("fixed, Monaghan eq. 10 (continuum K)", run(case, out / f"{case}_monaghan_c", ["fluid.viscous_term=monaghan_continuum"])),
+            ]
+            table(f"{case}: wall treatments, integrators and viscous terms at L/50", rows)
+
+
+if __name__ == "__main__":
+    main()

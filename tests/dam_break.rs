@@ -1,0 +1,51 @@
+//! The dam break at coarse resolution (a/20) against Martin & Moyce's experiment.
+
+mod common;
+
+use common::{case, run};
+
+#[test]
+fn front_and_height_follow_martin_and_moyce() {
+    let sim = run(&case("dam_break.toml", &[("particles.spacing", "0.0028575")]));
+    let s = sim.summary();
+    assert_eq!(s.particles_lost, 0);
+    assert!(s.time * (9.81f64 / 0.05715).sqrt() >= 10.0, "ran to t √(g/a) = 10");
+    let rms = |name: &str| s.reference_errors.iter().find(|e| e.name == name).map(|e| e.rms).expect(name);
+    assert!(rms("height") <= 0.03, "{:?}", s.reference_errors);
+    let front = s.front_rms_t3.unwrap();
+    assert!(front <= 0.3, "front rms over T ≤ 3: {front}");
+    // SPH fronts lead the experiment
+    let samples = sim.probe_samples();
+    let at = |t: f64| samples.iter().find(|p| p.big_t >= t).unwrap().z;
+    assert!(at(2.0) > 2.33 - 0.05, "front at T = 2: {}", at(2.0));
+}
+
+#[test]
+fn a_hydrostatic_start_keeps_the_column_still() {
+    // from ρ₀ the whole column falls freely until sound crosses it; from hydrostatic density its
+    // upper back part barely moves (in 1 ms the collapse of the front face has travelled c₀ · 1 ms
+    // = a/3 into the column, not yet to its back half)
+    let settle = |hydrostatic: &str| {
+        let sim = run(&case(
+            "dam_break.toml",
+            &[
+                ("particles.spacing", "0.0028575"),
+                ("time.t_end", "0.001"),
+                ("geometry.hydrostatic", hydrostatic),
+            ],
+        ));
+        let f = sim.fields();
+        let (mut sum, mut n) = (0.0, 0);
+        for ((x, v), k) in f.positions.chunks(2).zip(f.velocities.chunks(2)).zip(&f.kind) {
+            if *k == 0 && x[0] < 0.5 * 0.05715 && x[1] > 0.05715 {
+                sum += v[1].abs();
+                n += 1;
+            }
+        }
+        sum / n as f64
+    };
+    let (still, falling) = (settle("true"), settle("false"));
+    assert!(still < 0.2 * falling, "hydrostatic {still} m/s, from rest density {falling} m/s");
+    // free fall for 1 ms
+    assert!((falling - 9.81e-3).abs() < 2e-3, "{falling}");
+}
