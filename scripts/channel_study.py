@@ -5,7 +5,7 @@ Runs `sph` (target/release/sph; build it first with `cargo build --release`) on
 cases/couette.toml and cases/poiseuille.toml and prints Markdown tables of l2_rel at each
 reference time with particles, steps and wall time. Usage:
 
-    scripts/channel_study.py [resolution|timestep|walls|all] [--out DIR]
+    scripts/channel_study.py [resolution|timestep|walls|all] [--case couette|poiseuille] [--out DIR]
 """
 import argparse
 import json
@@ -13,7 +13,7 @@ import subprocess
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-SPH = ROOT / "target" / "release" / "sph"
+SPH = Path(__import__("os").environ.get("SPH", ROOT / "target" / "release" / "sph"))
 
 
 def run(case, out, sets):
@@ -41,9 +41,10 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("study", nargs="?", default="all", choices=["resolution", "timestep", "walls", "all"])
     p.add_argument("--out", default=str(ROOT / "out" / "study"))
+    p.add_argument("--case", choices=["couette", "poiseuille"], help="one case only (default both)")
     a = p.parse_args()
     out = Path(a.out)
-    for case in ["couette", "poiseuille"]:
+    for case in [a.case] if a.case else ["couette", "poiseuille"]:
         if a.study in ("resolution", "all"):
             rows = []
             for n in [20, 30, 40, 50, 60]:
