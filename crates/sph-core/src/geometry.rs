@@ -103,11 +103,7 @@ impl<const D: usize> Layout<D> {
                 periodic[1] = false;
                 let up = axis::<D>(1);
                 let planes = vec![
-                    Plane {
-                        point: Vector::zeros(),
-                        normal: up,
-                        velocity: Vector::zeros(),
-                    },
+                    Plane::at_rest(Vector::zeros(), up),
                     Plane {
                         point: up * width,
                         normal: -up,
@@ -146,21 +142,9 @@ impl<const D: usize> Layout<D> {
                 hi[1] = wall_top;
                 let (right, up) = (axis::<D>(0), axis::<D>(1));
                 let planes = vec![
-                    Plane {
-                        point: Vector::zeros(),
-                        normal: up,
-                        velocity: Vector::zeros(),
-                    },
-                    Plane {
-                        point: Vector::zeros(),
-                        normal: right,
-                        velocity: Vector::zeros(),
-                    },
-                    Plane {
-                        point: right * tank_length,
-                        normal: -right,
-                        velocity: Vector::zeros(),
-                    },
+                    Plane::at_rest(Vector::zeros(), up),
+                    Plane::at_rest(Vector::zeros(), right),
+                    Plane::at_rest(right * tank_length, -right),
                 ];
                 Ok(Self {
                     domain: Domain {

@@ -18,6 +18,15 @@ pub struct Plane<const D: usize> {
 }
 
 impl<const D: usize> Plane<D> {
+    /// A wall at rest.
+    pub fn at_rest(point: Vector<D>, normal: Vector<D>) -> Self {
+        Self {
+            point,
+            normal,
+            velocity: Vector::zeros(),
+        }
+    }
+
     /// Signed distance of `x` from the wall, positive on the fluid side.
     #[inline]
     pub fn distance(&self, x: &Vector<D>) -> f64 {
