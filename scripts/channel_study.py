@@ -5,7 +5,7 @@ Runs `sph` (target/release/sph; build it first with `cargo build --release`) on
 cases/couette.toml and cases/poiseuille.toml and prints Markdown tables of l2_rel at each
 reference time with particles, steps and wall time. Usage:
 
-    scripts/channel_study.py [resolution|timestep|walls|all] [--case couette|poiseuille] [--out DIR]
+    scripts/channel_study.py [resolution|timestep|walls|all] [--case couette|poiseuille] [--to-steady] [--out DIR]
 """
 import argparse
 import json
@@ -42,7 +42,9 @@ def main():
     p.add_argument("study", nargs="?", default="all", choices=["resolution", "timestep", "walls", "all"])
     p.add_argument("--out", default=str(ROOT / "out" / "study"))
     p.add_argument("--case", choices=["couette", "poiseuille"], help="one case only (default both)")
+    p.add_argument("--to-steady", action="store_true", help="time-step and wall studies end at L^2/nu, not 1.5 L^2/nu")
     a = p.parse_args()
+    short = ["time.t_end=50.0", "reference.times=[2.5, 5.0, 15.0, 50.0]", "averaging.t_start=50.0"] if a.to_steady else []
     out = Path(a.out)
     for case in [a.case] if a.case else ["couette", "poiseuille"]:
         if a.study in ("resolution", "all"):
@@ -53,16 +55,16 @@ def main():
         if a.study in ("timestep", "all"):
             rows = []
             for k, label in [(1, "dt"), (2, "dt/2"), (4, "dt/4")]:
-                rows.append((f"{label} = {6e-4 / k:.3g}", run(case, out / f"{case}_dt{k}", [f"time.dt={6e-4 / k!r}"])))
+                rows.append((f"{label} = {6e-4 / k:.3g}", run(case, out / f"{case}_dt{k}", [f"time.dt={6e-4 / k!r}"] + short)))
             table(f"{case}: time step at L/50", rows)
         if a.study in ("walls", "all"):
             rows = [
-                ("fixed particles, PC", run(case, out / f"{case}_fixed", [])),
-                ("mirror, PC", run(case, out / f"{case}_mirror", ["walls.model=mirror"])),
-                ("Lennard-Jones, PC", run(case, out / f"{case}_lj", ["walls.model=lennard_jones"])),
-                ("fixed particles, RK4", run(case, out / f"{case}_rk4", ["time.integrator=rk4"])),
-                ("fixed, Monaghan eq. 10 (lattice K)", run(case, out / f"{case}_monaghan", ["fluid.viscous_term=monaghan"])),
-                ("fixed, Monaghan eq. 10 (continuum K)", run(case, out / f"{case}_monaghan_c", ["fluid.viscous_term=monaghan_continuum"])),
+                ("fixed particles, PC", run(case, out / f"{case}_fixed", [] + short)),
+                ("mirror, PC", run(case, out / f"{case}_mirror", ["walls.model=mirror"] + short)),
+                ("Lennard-Jones, PC", run(case, out / f"{case}_lj", ["walls.model=lennard_jones"] + short)),
+                ("fixed particles, RK4", run(case, out / f"{case}_rk4", ["time.integrator=rk4"] + short)),
+                ("fixed, Monaghan eq. 10 (lattice K)", run(case, out / f"{case}_monaghan", ["fluid.viscous_term=monaghan"] + short)),
+                ("fixed, Monaghan eq. 10 (continuum K)", run(case, out / f"{case}_monaghan_c", ["fluid.viscous_term=monaghan_continuum"] + short)),
             ]
             table(f"{case}: wall treatments, integrators and viscous terms at L/50", rows)
 
