@@ -3,6 +3,11 @@
 //! Cells are at least one search radius wide, so the neighbours of a point lie in its own
 //! cell and the 3^D cells around it. Each cell lists its particles in increasing index
 //! order, so a neighbour sweep visits them in the same order whatever the thread count.
+//!
+//! Cells are numbered with axis 0 fastest, so the three cells of a row along axis 0 hold one
+//! contiguous run of the entries, swept without a look-up per cell. Periodic wrap costs
+//! nothing per pair: a cell across the box's edge holds images shifted by a box length, so
+//! the sweep shifts the query point once for the whole cell instead.
 
 use rayon::prelude::*;
 
@@ -23,10 +28,14 @@ pub struct Grid<const D: usize> {
     cell_of: Vec<u32>,
 }
 
+/// Consecutive cells `first..end` along one axis, and the shift of the query point that sees
+/// the images they hold (a box length where they lie across a periodic edge, else zero).
+type CellRun = (usize, usize, f64);
+
 impl<const D: usize> Grid<D> {
     /// A grid for neighbour searches within `radius`, over `domain` widened by `margin` along
     /// its non-periodic axes (to hold wall and mirror particles). Periodic axes must be at least
-    /// two radii long, or one image would hide another.
+    /// two radii long, so that no two images of a particle lie within the radius of a point.
     pub fn new(domain: Domain<D>, radius: f64, margin: f64) -> Self {
         let mut origin = domain.lo;
         let mut inv_cell = [0.0; D];
@@ -39,6 +48,7 @@ impl<const D: usize> Grid<D> {
             };
             let length = hi - lo;
             let n = ((length / radius).floor() as usize).max(1);
+            debug_assert!(!domain.periodic[k] || n >= 2, "periodic axis {k} shorter than two radii");
             origin[k] = lo;
             dims[k] = n;
             inv_cell[k] = n as f64 / length;
@@ -66,16 +76,16 @@ impl<const D: usize> Grid<D> {
         self.dims
     }
 
+    /// The cell holding `x`, clamped to the grid: along periodic axes `x` lies in the box
+    /// (as [`Domain::wrap`] leaves it), along the others points beyond the margin join the
+    /// outermost cells.
     #[inline]
     fn cell_coords(&self, x: &Vector<D>) -> [usize; D] {
         let mut c = [0; D];
         for k in 0..D {
-            let f = ((x[k] - self.origin[k]) * self.inv_cell[k]).floor();
-            c[k] = if self.domain.periodic[k] {
-                (f as i64).rem_euclid(self.dims[k] as i64) as usize
-            } else {
-                f.clamp(0.0, (self.dims[k] - 1) as f64) as usize
-            };
+            // truncation is the floor here: negative values clamp to cell 0 either way
+            let f = ((x[k] - self.origin[k]) * self.inv_cell[k]) as i64;
+            c[k] = f.clamp(0, self.dims[k] as i64 - 1) as usize;
         }
         c
     }
@@ -102,18 +112,24 @@ impl<const D: usize> Grid<D> {
             .for_each(|(c, x)| *c = this.linear(&this.cell_coords(x)) as u32);
         self.cell_of = cell_of;
 
-        self.cell_start.iter_mut().for_each(|s| *s = 0);
+        // count into cell_start[c + 1], sum to the starts, place with cell_start[c + 1] as the
+        // cursor of cell c (it ends at the start of c + 1)
+        let starts = &mut self.cell_start;
+        starts.iter_mut().for_each(|s| *s = 0);
         for &c in &self.cell_of {
-            self.cell_start[c as usize + 1] += 1;
+            starts[c as usize + 1] += 1;
         }
-        for c in 1..self.cell_start.len() {
-            self.cell_start[c] += self.cell_start[c - 1];
+        let mut total = 0;
+        for s in starts.iter_mut().skip(1) {
+            let count = *s;
+            *s = total;
+            total += count;
         }
         self.entries.resize(n, 0);
-        let mut next: Vec<u32> = self.cell_start[..self.cell_start.len() - 1].to_vec();
         for (i, &c) in self.cell_of.iter().enumerate() {
-            self.entries[next[c as usize] as usize] = i as u32;
-            next[c as usize] += 1;
+            let cursor = &mut starts[c as usize + 1];
+            self.entries[*cursor as usize] = i as u32;
+            *cursor += 1;
         }
     }
 
@@ -122,54 +138,76 @@ impl<const D: usize> Grid<D> {
         &self.cell_of
     }
 
+    /// The cells around cell `h` along axis `k` in the visiting order −1, 0, +1, as at most
+    /// two runs.
+    #[inline(always)]
+    fn axis_runs(&self, k: usize, h: usize) -> ([CellRun; 2], usize) {
+        let n = self.dims[k];
+        let none = (0, 0, 0.0);
+        if !self.domain.periodic[k] {
+            return ([(h.saturating_sub(1), (h + 2).min(n), 0.0), none], 1);
+        }
+        let length = self.domain.hi[k] - self.domain.lo[k];
+        if h == 0 {
+            ([(n - 1, n, length), (0, 2, 0.0)], 2)
+        } else if h == n - 1 {
+            ([(n - 2, n, 0.0), (0, 1, -length)], 2)
+        } else {
+            ([(h - 1, h + 2, 0.0), none], 1)
+        }
+    }
+
     /// Calls `f(j, x − x_j, |x − x_j|²)` for every particle `j` (from the last build) within
-    /// the search radius of `x`, the point itself included if it is one of them.
+    /// the search radius of `x`, the point itself included if it is one of them; x − x_j is
+    /// taken to the nearest image along periodic axes, where `x` must lie in the box. The
+    /// cells are visited row by row along axis 0, the rows in odometer order over the other
+    /// axes, each axis's cells in the order −1, 0, +1 around x's own.
     #[inline]
     pub fn for_each_neighbour<F: FnMut(usize, Vector<D>, f64)>(&self, x: &Vector<D>, pos: &[Vector<D>], mut f: F) {
         let home = self.cell_coords(x);
-        // candidate cells along each axis, without repeats where a periodic axis has < 3 cells
-        let mut cand = [[0usize; 3]; D];
-        let mut ncand = [0usize; D];
-        for k in 0..D {
-            for o in [-1i64, 0, 1] {
-                let c = home[k] as i64 + o;
-                let c = if self.domain.periodic[k] {
-                    c.rem_euclid(self.dims[k] as i64) as usize
-                } else if c < 0 || c >= self.dims[k] as i64 {
-                    continue;
-                } else {
-                    c as usize
-                };
-                if !cand[k][..ncand[k]].contains(&c) {
-                    cand[k][ncand[k]] = c;
-                    ncand[k] += 1;
+        let (runs, nruns) = self.axis_runs(0, home[0]);
+        // the rows: cells along each of the other axes, with their shifts
+        let mut cells = [[(0usize, 0.0f64); 3]; D];
+        let mut ncells = [0usize; D];
+        for k in 1..D {
+            let (axis, count) = self.axis_runs(k, home[k]);
+            for &(first, end, shift) in &axis[..count] {
+                for c in first..end {
+                    cells[k][ncells[k]] = (c, shift);
+                    ncells[k] += 1;
                 }
             }
         }
         let mut pick = [0usize; D];
         loop {
-            let mut cell = [0usize; D];
-            for k in 0..D {
-                cell[k] = cand[k][pick[k]];
+            let mut row = 0;
+            let mut query = *x;
+            for k in (1..D).rev() {
+                let (c, shift) = cells[k][pick[k]];
+                row = row * self.dims[k] + c;
+                query[k] += shift;
             }
-            let c = self.linear(&cell);
-            let (s, e) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
-            for &j in &self.entries[s..e] {
-                let j = j as usize;
-                let d = self.domain.displacement(x, &pos[j]);
-                let r2 = d.norm_squared();
-                if r2 < self.radius2 {
-                    f(j, d, r2);
+            let row = row * self.dims[0];
+            for &(first, end, shift) in &runs[..nruns] {
+                query[0] = x[0] + shift;
+                let entries = &self.entries[self.cell_start[row + first] as usize..self.cell_start[row + end] as usize];
+                for &j in entries {
+                    let j = j as usize;
+                    let d = query - pos[j];
+                    let r2 = d.norm_squared();
+                    if r2 < self.radius2 {
+                        f(j, d, r2);
+                    }
                 }
             }
-            // advance the odometer over the candidate cells
-            let mut k = 0;
+            // advance the odometer over the rows
+            let mut k = 1;
             loop {
-                if k == D {
+                if k >= D {
                     return;
                 }
                 pick[k] += 1;
-                if pick[k] < ncand[k] {
+                if pick[k] < ncells[k] {
                     break;
                 }
                 pick[k] = 0;

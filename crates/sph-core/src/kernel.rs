@@ -62,38 +62,33 @@ impl<const D: usize> Quartic<D> {
         self.h
     }
 
-    /// f(q) of eq. 5.
+    /// f(q) of eq. 5, written without branches as Σᵢ cᵢ (qᵢ − q)₊⁴ (x₊ = max(x, 0)):
+    /// the neighbours of a particle fall in every piece, so a branch per piece mispredicts.
     #[inline]
     fn shape(q: f64) -> f64 {
         let p4 = |x: f64| {
+            let x = positive_part(x);
             let x2 = x * x;
             x2 * x2
         };
-        if q >= 2.5 {
-            0.0
-        } else if q >= 1.5 {
-            p4(2.5 - q)
-        } else if q >= 0.5 {
-            p4(2.5 - q) - 5.0 * p4(1.5 - q)
-        } else {
-            p4(2.5 - q) - 5.0 * p4(1.5 - q) + 10.0 * p4(0.5 - q)
-        }
+        p4(2.5 - q) - 5.0 * p4(1.5 - q) + 10.0 * p4(0.5 - q)
     }
 
-    /// f'(q).
+    /// f'(q) = Σᵢ −4 cᵢ (qᵢ − q)₊³.
     #[inline]
     fn shape_derivative(q: f64) -> f64 {
-        let p3 = |x: f64| x * x * x;
-        if q >= 2.5 {
-            0.0
-        } else if q >= 1.5 {
-            -4.0 * p3(2.5 - q)
-        } else if q >= 0.5 {
-            -4.0 * p3(2.5 - q) + 20.0 * p3(1.5 - q)
-        } else {
-            -4.0 * p3(2.5 - q) + 20.0 * p3(1.5 - q) - 40.0 * p3(0.5 - q)
-        }
+        let p3 = |x: f64| {
+            let x = positive_part(x);
+            x * x * x
+        };
+        -4.0 * p3(2.5 - q) + 20.0 * p3(1.5 - q) - 40.0 * p3(0.5 - q)
     }
+}
+
+/// max(x, 0), a select rather than a branch.
+#[inline(always)]
+fn positive_part(x: f64) -> f64 {
+    if x > 0.0 { x } else { 0.0 }
 }
 
 impl<const D: usize> Kernel for Quartic<D> {

@@ -53,32 +53,40 @@ where
 
     fn compute(&self, particles: &Particles<D>, grid: &Grid<D>, n_fluid: usize, drho: &mut [f64], acc: &mut [Vector<D>]) -> u64 {
         let (drho_fluid, drho_wall) = drho.split_at_mut(n_fluid);
-        let pos = &particles.pos;
+        // the fields as slices of one length: one bounds check per neighbour covers them all
+        let n = particles.len();
+        let (pos, vel, rho, p, mass) = (
+            &particles.pos[..n],
+            &particles.vel[..n],
+            &particles.rho[..n],
+            &particles.p[..n],
+            &particles.mass[..n],
+        );
         let fluid: u64 = drho_fluid
             .par_iter_mut()
             .zip(acc[..n_fluid].par_iter_mut())
             .enumerate()
             .with_min_len(256)
             .map(|(a, (dr, ac))| {
-                let (xa, va, rho_a) = (pos[a], particles.vel[a], particles.rho[a]);
-                let pa = particles.p[a] / (rho_a * rho_a);
+                let (xa, va, rho_a) = (pos[a], vel[a], rho[a]);
+                let pa = p[a] / (rho_a * rho_a);
                 let (mut sum_rho, mut sum_acc, mut count) = (0.0, Vector::<D>::zeros(), 0u64);
                 grid.for_each_neighbour(&xa, pos, |b, r_ab, r2| {
                     if b == a {
                         return;
                     }
-                    let rho_b = particles.rho[b];
+                    let (rho_b, p_b, m_b) = (rho[b], p[b], mass[b]);
                     let pair = Pair {
                         r_ab,
                         r2,
                         grad: r_ab * self.kernel.grad_factor(r2.sqrt()),
-                        v_ab: va - particles.vel[b],
+                        v_ab: va - vel[b],
                         rho_a,
                         rho_b,
-                        m_b: particles.mass[b],
+                        m_b,
                     };
-                    sum_rho += pair.m_b * pair.v_ab.dot(&pair.grad) + self.diffusion.drho(&pair);
-                    sum_acc -= pair.grad * (pair.m_b * (pa + particles.p[b] / (rho_b * rho_b)));
+                    sum_rho += m_b * pair.v_ab.dot(&pair.grad) + self.diffusion.drho(&pair);
+                    sum_acc -= pair.grad * (m_b * (pa + p_b / (rho_b * rho_b)));
                     let v_visc = self.no_slip.relative_velocity(a, b, particles, &pair);
                     sum_acc += self.viscosity.accel(&pair, &v_visc);
                     count += 1;
@@ -94,12 +102,12 @@ where
             .with_min_len(256)
             .map(|(w, dr)| {
                 let a = n_fluid + w;
-                let (xa, va) = (pos[a], particles.vel[a]);
+                let (xa, va) = (pos[a], vel[a]);
                 let (mut sum, mut count) = (0.0, 0u64);
                 grid.for_each_neighbour(&xa, pos, |b, r_ab, r2| {
                     if b != a {
                         let grad = r_ab * self.kernel.grad_factor(r2.sqrt());
-                        sum += particles.mass[b] * (va - particles.vel[b]).dot(&grad);
+                        sum += mass[b] * (va - vel[b]).dot(&grad);
                         count += 1;
                     }
                 });
