@@ -87,4 +87,7 @@ pub struct Summary {
     /// RMS of the front against Martin & Moyce for T ≤ 3 (dam break).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub front_rms_t3: Option<f64>,
+    /// 16 hex digits: FNV-1a (64 bit) of the final positions, velocities and densities of the
+    /// fluid and wall particles in creation order ([`crate::Simulation::state_checksum`]).
+    pub state_checksum: String,
 }

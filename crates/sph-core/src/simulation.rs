@@ -561,6 +561,7 @@ impl<const D: usize> Simulation<D> {
             particles_lost: self.particles_lost(),
             reference_errors: self.s.probe.as_ref().map_or_else(Vec::new, |p| p.reference_errors()),
             front_rms_t3: self.s.probe.as_ref().and_then(|p| p.front_rms_upto(3.0)),
+            state_checksum: format!("{:016x}", self.state_checksum()),
         }
     }
 
@@ -569,6 +570,25 @@ impl<const D: usize> Simulation<D> {
         let mut order: Vec<usize> = (0..self.n_real).collect();
         order.sort_by_key(|&i| self.s.particles.id[i]);
         order
+    }
+
+    /// A 64-bit FNV-1a hash of the bit patterns of the positions, velocities and densities of
+    /// the fluid and wall particles in creation order: equal checksums mean the same state, bit
+    /// for bit.
+    pub fn state_checksum(&self) -> u64 {
+        const PRIME: u64 = 0x0100_0000_01b3;
+        let p = &self.s.particles;
+        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |x: f64| {
+            for byte in x.to_bits().to_le_bytes() {
+                hash = (hash ^ u64::from(byte)).wrapping_mul(PRIME);
+            }
+        };
+        for i in self.creation_order() {
+            p.pos[i].iter().chain(p.vel[i].iter()).for_each(|&x| eat(x));
+            eat(p.rho[i]);
+        }
+        hash
     }
 
     /// Whether particle `i` is a fluid particle.
