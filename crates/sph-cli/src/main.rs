@@ -1,5 +1,6 @@
 //! The `sph` command: runs TOML-described SPH cases and writes their reports.
 
+mod convergence;
 mod output;
 
 use std::path::{Path, PathBuf};
@@ -21,6 +22,8 @@ struct Cli {
 enum Command {
     /// Run a case (also: `sph CASE.toml`).
     Run(RunArgs),
+    /// Run a case at several resolutions: errors against wall time, observed order, plot.
+    Convergence(convergence::Args),
 }
 
 #[derive(clap::Args)]
@@ -118,12 +121,13 @@ fn run(args: RunArgs) -> Result<bool> {
 fn main() -> ExitCode {
     // `sph CASE.toml ...` is `sph run CASE.toml ...`
     let mut argv: Vec<String> = std::env::args().collect();
-    if argv.len() > 1 && !argv[1].starts_with('-') && !["run", "help"].contains(&argv[1].as_str()) {
+    if argv.len() > 1 && !argv[1].starts_with('-') && !["run", "convergence", "help"].contains(&argv[1].as_str()) {
         argv.insert(1, "run".into());
     }
     let cli = Cli::parse_from(argv);
     let result = match cli.command {
         Command::Run(args) => run(args),
+        Command::Convergence(args) => convergence::run(args),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
