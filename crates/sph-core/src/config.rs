@@ -31,6 +31,60 @@ pub struct Case {
     pub averaging: Option<Averaging>,
     #[serde(default)]
     pub stabilisation: Stabilisation,
+    #[serde(default)]
+    pub monitors: MonitorBounds,
+}
+
+/// `[monitors]`: the bounds the state is held to after each step (see [`crate::monitors`]);
+/// `inf` turns a monitor off.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonitorBounds {
+    /// Bound on max |ρ/ρ₀ − 1| over fluid particles (default 0.1: ten times the 1 % that
+    /// c₀ = 10 × max_speed aims at).
+    #[serde(default = "default_density_deviation")]
+    pub density_deviation: f64,
+    /// Bound on max |v|/c₀ (default 0.5: five times the Mach number c₀ = 10 × max_speed aims at).
+    #[serde(default = "default_mach")]
+    pub mach: f64,
+    /// Bound on the growth (E − E₀)/E_ref of the mechanical energy, in scenes with no body force
+    /// and walls at rest (default 0.05).
+    #[serde(default = "default_energy_growth")]
+    pub energy_growth: f64,
+    /// "stop" (default): end the run with a diagnosis, keeping the state of the step before;
+    /// "warn": record a warning (once per monitor) and go on.
+    #[serde(default)]
+    pub action: MonitorAction,
+}
+
+impl Default for MonitorBounds {
+    fn default() -> Self {
+        Self {
+            density_deviation: default_density_deviation(),
+            mach: default_mach(),
+            energy_growth: default_energy_growth(),
+            action: MonitorAction::default(),
+        }
+    }
+}
+
+fn default_density_deviation() -> f64 {
+    0.1
+}
+fn default_mach() -> f64 {
+    0.5
+}
+fn default_energy_growth() -> f64 {
+    0.05
+}
+
+/// What a monitor beyond its bound does.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum MonitorAction {
+    #[default]
+    Stop,
+    Warn,
 }
 
 /// `[stabilisation]`: terms that keep violent flows clean; each 0 (the default) leaves it out.
@@ -500,6 +554,16 @@ impl Case {
         }
         non_negative("stabilisation.artificial_viscosity", self.stabilisation.artificial_viscosity)?;
         non_negative("stabilisation.density_diffusion", self.stabilisation.density_diffusion)?;
+        let m = &self.monitors;
+        for (key, bound) in [
+            ("monitors.density_deviation", m.density_deviation),
+            ("monitors.mach", m.mach),
+            ("monitors.energy_growth", m.energy_growth),
+        ] {
+            if bound.is_nan() || bound <= 0.0 {
+                return Err(Error::invalid(key, bound, "must be > 0 (inf turns the monitor off)"));
+            }
+        }
         let t = &self.time;
         positive("time.t_end", t.t_end)?;
         if let Some(dt) = t.dt {

@@ -40,6 +40,7 @@ pub mod geometry;
 pub mod grid;
 pub mod integrate;
 pub mod kernel;
+pub mod monitors;
 pub mod particles;
 pub mod physics;
 pub mod report;

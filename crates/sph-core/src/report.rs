@@ -65,6 +65,14 @@ pub struct Summary {
     /// Why a run stopped early, if it did.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diagnosis: Option<String>,
+    /// The monitor that stopped the run: "non_finite", "density", "mach" or "energy".
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub monitor: Option<&'static str>,
+    /// Monitors beyond their bounds in a run with `monitors.action = "warn"`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+    /// The largest values the monitors saw.
+    pub monitors: crate::monitors::Peaks,
     pub passes: Vec<String>,
     /// Particle-pair evaluations in the run.
     pub interactions: u64,

@@ -10,6 +10,7 @@ use crate::geometry::Layout;
 use crate::grid::Grid;
 use crate::integrate::{Limits, Tableau};
 use crate::kernel::{Kernel, Quartic};
+use crate::monitors::{EnergyBudget, Monitors};
 use crate::particles::{Kind, NO_PLANE, Particles, Vector};
 use crate::physics::diffusion::{DensityDiffusion, MolteniColagrossi, NoDiffusion};
 use crate::physics::eos::Tait;
@@ -314,6 +315,24 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         }
     };
 
+    // energy can only fall without a driving force or a moving wall; a periodic channel has no
+    // potential energy to count
+    let undriven = match case.geometry {
+        Geometry::Channel { top_wall_velocity, .. } => top_wall_velocity == 0.0 && gravity.is_none(),
+        Geometry::DamBreak { .. } => true,
+    } && body.is_none();
+    let m = &case.monitors;
+    let monitors = Monitors {
+        density_deviation: m.density_deviation,
+        mach: m.mach,
+        energy_growth: m.energy_growth,
+        action: m.action,
+        energy: undriven
+            .then(|| EnergyBudget::new(&particles, n_fluid, gravity.unwrap_or_else(Vector::zeros)))
+            .flatten(),
+        rho0,
+        c0,
+    };
     let grid = Grid::new(layout.domain, radius, margin + dx);
     Ok(Simulation::new(Parts {
         name: case.name.clone().unwrap_or_else(|| default_name.to_string()),
@@ -341,6 +360,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         probe,
         planes: layout.planes,
         passes,
+        monitors,
     }))
 }
 

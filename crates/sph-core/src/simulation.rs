@@ -9,11 +9,13 @@ use rayon::prelude::*;
 
 use crate::analytic::ChannelFlow;
 use crate::averaging::BackgroundGrid;
+use crate::config::MonitorAction;
 use crate::dam_break::{Probe, Sample};
 use crate::domain::Domain;
 use crate::grid::Grid;
 use crate::integrate::{Limits, Tableau};
 use crate::kernel::Quartic;
+use crate::monitors::{Monitors, Peaks, hint};
 use crate::particles::{Kind, Particles, Vector};
 use crate::physics::eos::Tait;
 use crate::physics::rates::Rates;
@@ -62,6 +64,7 @@ pub struct Parts<const D: usize> {
     /// The walls: a fluid particle behind one has passed it and counts as lost.
     pub planes: Vec<Plane<D>>,
     pub passes: Vec<String>,
+    pub monitors: Monitors<D>,
 }
 
 /// A scene in time.
@@ -92,6 +95,11 @@ pub struct Simulation<const D: usize> {
     profile_grid: Option<BackgroundGrid<D>>,
     /// By creation index: whether the fluid particle has ever been behind a wall.
     lost: Vec<bool>,
+    peaks: Peaks,
+    /// The monitor that stopped the run, if one did.
+    tripped: Option<&'static str>,
+    /// Monitors beyond their bounds in a run that only warns, the first time each was.
+    warnings: Vec<String>,
 }
 
 /// Per-particle updates are split into rayon tasks of at least this many particles: they are
@@ -137,6 +145,9 @@ impl<const D: usize> Simulation<D> {
             limited_by: "none",
             profile_grid,
             lost: vec![false; n_fluid],
+            peaks: Peaks::default(),
+            tripped: None,
+            warnings: Vec::new(),
             s: parts,
         }
     }
@@ -249,15 +260,51 @@ impl<const D: usize> Simulation<D> {
             dt = target - self.time;
         }
         self.advance(dt);
+        let before = self.time;
         self.time = if landing { target } else { self.time + dt };
         self.steps += 1;
         self.dt_min = self.dt_min.min(dt);
         self.dt_max = self.dt_max.max(dt);
-        if let Some(problem) = self.check() {
+        let (hint, steps, time) = (hint(dt, &self.limits(), self.s.eos.c0), self.steps, self.time);
+        let stop = |monitor: &str, problem: &str| {
+            format!("{monitor} monitor: {problem} at step {steps} (t = {time:.6e} s, dt = {dt:.3e} s); {hint}")
+        };
+        let mut diagnosis = None;
+        if let Some(problem) = self.non_finite() {
+            diagnosis = Some(("non_finite", stop("non_finite", &problem)));
+        } else {
+            for trip in self.s.monitors.check(&self.s.particles, self.s.n_fluid, &mut self.peaks) {
+                let text = stop(
+                    trip.monitor,
+                    &format!(
+                        "{} = {:.4e} exceeds monitors.{} = {}",
+                        trip.what,
+                        trip.value,
+                        key(trip.monitor),
+                        trip.bound
+                    ),
+                );
+                match self.s.monitors.action {
+                    MonitorAction::Stop => {
+                        diagnosis = Some((trip.monitor, text));
+                        break;
+                    }
+                    MonitorAction::Warn => {
+                        if !self.warnings.iter().any(|w| w.starts_with(trip.monitor)) {
+                            self.warnings.push(text);
+                        }
+                    }
+                }
+            }
+        }
+        if let Some((monitor, text)) = diagnosis {
             self.restore();
+            self.time = before;
+            self.steps -= 1;
+            self.tripped = Some(monitor);
             self.diagnosis = Some(format!(
-                "{problem} at step {} (t = {:.6e} s, dt = {dt:.3e} s); the state kept is that of the step before",
-                self.steps, self.time
+                "{text}; the state kept is that of step {} (t = {before:.6e} s)",
+                self.steps
             ));
             return;
         }
@@ -292,9 +339,9 @@ impl<const D: usize> Simulation<D> {
         self.lost.iter().filter(|&&l| l).count()
     }
 
-    /// The monitors: marks fluid particles behind a wall as lost, and returns the first
-    /// non-finite field of a fluid particle.
-    fn check(&mut self) -> Option<String> {
+    /// Marks fluid particles behind a wall as lost, and returns the first non-finite or
+    /// non-positive field of a fluid particle.
+    fn non_finite(&mut self) -> Option<String> {
         let p = &self.s.particles;
         let planes = &self.s.planes;
         let behind: Vec<u32> = (0..self.s.n_fluid)
@@ -317,7 +364,7 @@ impl<const D: usize> Simulation<D> {
             })
             .map(|i| {
                 format!(
-                    "non-finite or non-positive state of fluid particle {} (position {:?}, velocity {:?}, density {})",
+                    "non-finite or non-positive state of fluid particle {} (position {:?}, velocity {:?}, density {:e})",
                     p.id[i],
                     p.pos[i].as_slice(),
                     p.vel[i].as_slice(),
@@ -333,6 +380,7 @@ impl<const D: usize> Simulation<D> {
         p.vel[..self.s.n_fluid].copy_from_slice(&self.v0);
         p.rho[..self.n_real].copy_from_slice(&self.rho0);
         p.truncate(self.n_real);
+        self.pressures();
     }
 
     /// Records errors and profiles at reference times reached.
@@ -469,33 +517,22 @@ impl<const D: usize> Simulation<D> {
             .zip(&self.sum_rho)
             .with_min_len(MIN_LEN)
             .for_each(|((r, r0), s)| *r = r0 + s * dt);
-        if matches!(self.s.time_step, TimeStep::Adaptive { .. }) {
-            let body = self.s.body.map_or(0.0, |b| b.norm());
-            self.max_accel = self
-                .acc
-                .par_iter()
-                .with_min_len(MIN_LEN)
-                .map(|a| a.norm())
-                .reduce(|| body, f64::max);
-        }
+        // the adaptive step's force limit, and the hint of a diagnosis with a fixed one
+        let body = self.s.body.map_or(0.0, |b| b.norm());
+        self.max_accel = self
+            .acc
+            .par_iter()
+            .with_min_len(MIN_LEN)
+            .map(|a| a.norm())
+            .reduce(|| body, f64::max);
     }
 
     /// Fills `drho` and `acc` from the current state.
     fn evaluate(&mut self) {
-        let (nf, nr) = (self.s.n_fluid, self.n_real);
+        let floor = self.pressures();
         let eos = self.s.eos;
         let p = &mut self.s.particles;
-        p.p[..nf]
-            .par_iter_mut()
-            .zip(&p.rho[..nf])
-            .with_min_len(MIN_LEN)
-            .for_each(|(pr, r)| *pr = eos.pressure(*r));
-        let floor = if self.s.wall_suction { f64::NEG_INFINITY } else { 0.0 };
-        p.p[nf..nr]
-            .par_iter_mut()
-            .zip(&p.rho[nf..nr])
-            .with_min_len(MIN_LEN)
-            .for_each(|(pr, r)| *pr = eos.pressure(*r).max(floor));
+        let (nf, nr) = (self.s.n_fluid, self.n_real);
         if let Some(m) = &self.s.mirrors {
             m.rebuild(p, nr, &self.s.domain);
         }
@@ -510,6 +547,26 @@ impl<const D: usize> Simulation<D> {
         if let Some(g) = self.s.body {
             self.acc.par_iter_mut().with_min_len(MIN_LEN).for_each(|a| *a += g);
         }
+    }
+
+    /// The equation of state for the fluid and wall particles; returns the floor on wall
+    /// pressure.
+    fn pressures(&mut self) -> f64 {
+        let (nf, nr) = (self.s.n_fluid, self.n_real);
+        let eos = self.s.eos;
+        let p = &mut self.s.particles;
+        p.p[..nf]
+            .par_iter_mut()
+            .zip(&p.rho[..nf])
+            .with_min_len(MIN_LEN)
+            .for_each(|(pr, r)| *pr = eos.pressure(*r));
+        let floor = if self.s.wall_suction { f64::NEG_INFINITY } else { 0.0 };
+        p.p[nf..nr]
+            .par_iter_mut()
+            .zip(&p.rho[nf..nr])
+            .with_min_len(MIN_LEN)
+            .for_each(|(pr, r)| *pr = eos.pressure(*r).max(floor));
+        floor
     }
 
     /// Sorts fluid and wall particles, each group on its own, by their cell at the last build.
@@ -537,6 +594,9 @@ impl<const D: usize> Simulation<D> {
             wall_seconds: self.wall_seconds,
             status: if self.diagnosis.is_some() { "unstable".into() } else { "ok".into() },
             diagnosis: self.diagnosis.clone(),
+            monitor: self.tripped,
+            warnings: self.warnings.clone(),
+            monitors: self.peaks,
             passes: self.s.passes.clone(),
             interactions: self.interactions,
             integrator: self.s.integrator.clone(),
@@ -594,5 +654,14 @@ impl<const D: usize> Simulation<D> {
     /// Whether particle `i` is a fluid particle.
     pub fn is_fluid(&self, i: usize) -> bool {
         self.s.particles.kind[i] == Kind::Fluid
+    }
+}
+
+/// The `[monitors]` key of a monitor's bound.
+fn key(monitor: &str) -> &'static str {
+    match monitor {
+        "density" => "density_deviation",
+        "mach" => "mach",
+        _ => "energy_growth",
     }
 }
