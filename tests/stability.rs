@@ -58,3 +58,13 @@ fn monitor_bounds_are_checked_and_named() {
     let e = sph_core::Case::from_toml(&text, &[("monitors.mch".into(), "1".into())]).unwrap_err();
     assert!(e.to_string().contains("mch"), "{e}");
 }
+
+#[test]
+fn a_very_viscous_couette_flow_is_stepped_by_the_viscous_limit() {
+    let s = run(&case("stability/couette_viscous.toml", &[])).summary();
+    assert_eq!(s.dt.limited_by, "viscous");
+    assert_eq!(s.errors.len(), 2);
+    for e in &s.errors {
+        assert!(e.l2_rel < 0.02, "{:?}", s.errors);
+    }
+}
