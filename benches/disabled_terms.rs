@@ -28,7 +28,7 @@ fn disabled_terms(c: &mut Criterion) {
         let mut sim = AnySimulation::new(&case, "bench").unwrap();
         let counts = sim.summary().particles;
         group.throughput(Throughput::Elements((counts.fluid + counts.wall) as u64));
-        group.bench_function(label, |b| b.iter(|| sim.run(f64::INFINITY, Some(1), |_, _| true)));
+        group.bench_function(label, |b| b.iter(|| sim.run(f64::INFINITY, Some(1), |_| true)));
     }
     group.finish();
 }

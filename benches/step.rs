@@ -16,7 +16,7 @@ fn bench_case(c: &mut Criterion, name: &str, case: impl Fn(usize) -> Option<Case
         let counts = sim.summary().particles;
         group.throughput(Throughput::Elements((counts.fluid + counts.wall) as u64));
         group.bench_function(BenchmarkId::from_parameter(label), |b| {
-            b.iter(|| sim.run(f64::INFINITY, Some(1), |_, _| true))
+            b.iter(|| sim.run(f64::INFINITY, Some(1), |_| true))
         });
     }
     group.finish();

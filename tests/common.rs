@@ -14,7 +14,7 @@ pub fn case(file: &str, overrides: &[(&str, &str)]) -> Case {
 /// Runs a case to its end and returns the simulation.
 pub fn run(case: &Case) -> AnySimulation {
     let mut sim = AnySimulation::new(case, "test").unwrap();
-    sim.run(f64::INFINITY, None, |_, _| true);
+    sim.run(f64::INFINITY, None, |_| true);
     assert_eq!(sim.summary().status, "ok", "{:?}", sim.summary().diagnosis);
     sim
 }

@@ -16,7 +16,7 @@ fn the_state_checksum_does_not_depend_on_the_thread_count() {
     assert_eq!(one, checksum(2));
     // and it sees the state: a run one step shorter differs
     let mut sim = sph_core::AnySimulation::new(&c, "test").unwrap();
-    sim.run(f64::INFINITY, Some(run(&c).steps() - 1), |_, _| true);
+    sim.run(f64::INFINITY, Some(run(&c).steps() - 1), |_| true);
     assert_ne!(one, sim.summary().state_checksum);
 }
 
@@ -24,7 +24,7 @@ fn the_state_checksum_does_not_depend_on_the_thread_count() {
 fn an_unstable_step_is_stopped_with_a_diagnosis_before_nan() {
     let c = case("stability/poiseuille_unstable.toml", &[]);
     let mut sim = sph_core::AnySimulation::new(&c, "test").unwrap();
-    sim.run(f64::INFINITY, None, |_, _| true);
+    sim.run(f64::INFINITY, None, |_| true);
     let s = sim.summary();
     assert_eq!(s.status, "unstable");
     assert!(s.time < c.time.t_end, "stopped early: t = {}", s.time);
@@ -45,7 +45,7 @@ fn an_unstable_step_is_stopped_with_a_diagnosis_before_nan() {
     let stopped = s.steps;
     let warn = case("stability/poiseuille_unstable.toml", &[("monitors.action", "\"warn\"")]);
     let mut sim = sph_core::AnySimulation::new(&warn, "test").unwrap();
-    sim.run(f64::INFINITY, None, |_, _| true);
+    sim.run(f64::INFINITY, None, |_| true);
     let s = sim.summary();
     assert!(!s.warnings.is_empty() && s.steps > stopped, "{s:?}");
 }

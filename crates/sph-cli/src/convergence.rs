@@ -387,7 +387,7 @@ pub fn run(args: Args) -> Result<bool> {
                 }
                 let case = load_case(&args.case, &set)?;
                 let mut sim = AnySimulation::new(&case, &name).map_err(|e| anyhow::anyhow!("{}: {e}", args.case.display()))?;
-                sim.run(f64::INFINITY, None, |_, _| true);
+                sim.run(f64::INFINITY, None, |_| true);
                 let summary = sim.summary();
                 let value = serde_json::to_value(&summary)?;
                 let row = Row {

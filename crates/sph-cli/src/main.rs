@@ -82,8 +82,9 @@ fn run(args: RunArgs) -> Result<bool> {
     let quiet = args.quiet;
     let mut last_print = std::time::Instant::now();
     let t_end = sim.t_end();
-    sim.run(f64::INFINITY, args.max_steps, |t, steps| {
+    sim.run(f64::INFINITY, args.max_steps, |s| {
         if !quiet && last_print.elapsed().as_secs_f64() > 5.0 {
+            let (t, steps) = (s.time(), s.steps());
             eprintln!("  t = {t:.4e} s ({:.0} %), {steps} steps", 100.0 * t / t_end);
             last_print = std::time::Instant::now();
         }

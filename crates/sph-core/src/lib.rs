@@ -25,7 +25,7 @@
 //!     t_end = 1e-3
 //! "#, &[]).unwrap();
 //! let mut sim = AnySimulation::new(&case, "couette").unwrap();
-//! sim.run(f64::INFINITY, None, |_, _| true);
+//! sim.run(f64::INFINITY, None, |_| true);
 //! assert_eq!(sim.summary().status, "ok");
 //! ```
 #![forbid(unsafe_code)]
@@ -91,9 +91,9 @@ impl AnySimulation {
         })
     }
 
-    /// See [`Simulation::run`].
-    pub fn run(&mut self, until: f64, max_steps: Option<u64>, mut keep_going: impl FnMut(f64, u64) -> bool) -> u64 {
-        both!(self, s => s.run(until, max_steps, |s| keep_going(s.time(), s.steps())))
+    /// See [`Simulation::run`]; `keep_going` sees the state after each step.
+    pub fn run(&mut self, until: f64, max_steps: Option<u64>, mut keep_going: impl FnMut(&dyn View) -> bool) -> u64 {
+        both!(self, s => s.run(until, max_steps, |s| keep_going(s)))
     }
 
     pub fn time(&self) -> f64 {
@@ -149,19 +149,55 @@ impl AnySimulation {
 
     /// The particle fields, fluid and wall, in creation order.
     pub fn fields(&self) -> Fields {
-        both!(self, s => {
-            let p = s.particles();
-            let order = s.creation_order();
-            let mut f = Fields { dimension: p.pos.first().map_or(0, |x| x.len()), ..Fields::default() };
-            for &i in &order {
-                f.positions.extend(p.pos[i].iter());
-                f.velocities.extend(p.vel[i].iter());
-                f.density.push(p.rho[i]);
-                f.pressure.push(p.p[i]);
-                f.mass.push(p.mass[i]);
-                f.kind.push(p.kind[i] as u8);
-            }
-            f
-        })
+        both!(self, s => View::fields(s))
+    }
+}
+
+/// What an observer of a run sees after each step.
+pub trait View {
+    /// Simulated time.
+    fn time(&self) -> f64;
+    /// Steps taken.
+    fn steps(&self) -> u64;
+    /// The case's end time.
+    fn t_end(&self) -> f64;
+    /// The last step's dt and the limit that set it.
+    fn last_dt(&self) -> (f64, &'static str);
+    /// The particle fields, fluid and wall, in creation order.
+    fn fields(&self) -> Fields;
+}
+
+impl<const D: usize> View for Simulation<D> {
+    fn time(&self) -> f64 {
+        self.time()
+    }
+
+    fn steps(&self) -> u64 {
+        self.steps()
+    }
+
+    fn t_end(&self) -> f64 {
+        self.t_end()
+    }
+
+    fn last_dt(&self) -> (f64, &'static str) {
+        self.last_dt()
+    }
+
+    fn fields(&self) -> Fields {
+        let p = self.particles();
+        let mut f = Fields {
+            dimension: D,
+            ..Fields::default()
+        };
+        for i in self.creation_order() {
+            f.positions.extend(p.pos[i].iter());
+            f.velocities.extend(p.vel[i].iter());
+            f.density.push(p.rho[i]);
+            f.pressure.push(p.p[i]);
+            f.mass.push(p.mass[i]);
+            f.kind.push(p.kind[i] as u8);
+        }
+        f
     }
 }

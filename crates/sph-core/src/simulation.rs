@@ -91,6 +91,8 @@ pub struct Simulation<const D: usize> {
     dt_min: f64,
     dt_max: f64,
     limited_by: &'static str,
+    /// The last step's dt.
+    last_dt: f64,
     /// Private grid for profiles when the scene has no background grid.
     profile_grid: Option<BackgroundGrid<D>>,
     /// By creation index: whether the fluid particle has ever been behind a wall.
@@ -143,6 +145,7 @@ impl<const D: usize> Simulation<D> {
             dt_min: f64::INFINITY,
             dt_max: 0.0,
             limited_by: "none",
+            last_dt: 0.0,
             profile_grid,
             lost: vec![false; n_fluid],
             peaks: Peaks::default(),
@@ -165,6 +168,11 @@ impl<const D: usize> Simulation<D> {
     /// The case's end time.
     pub fn t_end(&self) -> f64 {
         self.s.t_end
+    }
+
+    /// The last step's dt and the limit that set it.
+    pub fn last_dt(&self) -> (f64, &'static str) {
+        (self.last_dt, self.limited_by)
     }
 
     /// Whether the run has reached its end time or stopped on an instability.
@@ -263,6 +271,7 @@ impl<const D: usize> Simulation<D> {
         let before = self.time;
         self.time = if landing { target } else { self.time + dt };
         self.steps += 1;
+        self.last_dt = dt;
         self.dt_min = self.dt_min.min(dt);
         self.dt_max = self.dt_max.max(dt);
         let (hint, steps, time) = (hint(dt, &self.limits(), self.s.eos.c0), self.steps, self.time);

@@ -249,7 +249,7 @@ impl Simulation {
             let sim = &mut self.sim;
             let chunk = py.detach(|| {
                 let start = Instant::now();
-                sim.run(until, left, |_, _| start.elapsed() < CHUNK)
+                sim.run(until, left, |_| start.elapsed() < CHUNK)
             });
             taken += chunk;
             if chunk == 0 {
