@@ -14,6 +14,7 @@ use crate::monitors::{EnergyBudget, Monitors};
 use crate::particles::{Kind, NO_PLANE, Particles, Vector};
 use crate::physics::diffusion::{DensityDiffusion, MolteniColagrossi, NoDiffusion};
 use crate::physics::eos::Tait;
+use crate::physics::eta2;
 use crate::physics::rates::{PairRates, Rates};
 use crate::physics::viscosity::{Artificial, Inviscid, Laminar, MorrisViscosity, Viscosity};
 use crate::physics::walls::{ExtrapolatedPressure, LennardJones, MirrorNoSlip, Mirrors, Morris, WallVelocity};
@@ -38,24 +39,28 @@ fn with_no_slip<const D: usize, V: Viscosity<D> + 'static, F: DensityDiffusion<D
     diffusion: F,
     no_slip: NoSlipKind<D>,
 ) -> Box<dyn Rates<D>> {
+    let eta2 = eta2(kernel.h());
     match no_slip {
         NoSlipKind::WallVelocity => Box::new(PairRates {
             kernel,
             viscosity,
             diffusion,
             no_slip: WallVelocity,
+            eta2,
         }),
         NoSlipKind::Morris(no_slip) => Box::new(PairRates {
             kernel,
             viscosity,
             diffusion,
             no_slip,
+            eta2,
         }),
         NoSlipKind::Mirror(no_slip) => Box::new(PairRates {
             kernel,
             viscosity,
             diffusion,
             no_slip,
+            eta2,
         }),
     }
 }
@@ -217,8 +222,8 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     let laminar = match case.fluid.viscous_term {
         _ if nu == 0.0 => LaminarTerm::None,
         ViscousTerm::Monaghan => LaminarTerm::Monaghan(Laminar::lattice::<D>(&kernel, nu, h, dx)),
-        ViscousTerm::MonaghanContinuum => LaminarTerm::Monaghan(Laminar::continuum(D, nu, h)),
-        ViscousTerm::Morris => LaminarTerm::Morris(MorrisViscosity::new(nu, h)),
+        ViscousTerm::MonaghanContinuum => LaminarTerm::Monaghan(Laminar::continuum(D, nu)),
+        ViscousTerm::Morris => LaminarTerm::Morris(MorrisViscosity::new(nu)),
     };
     let st = &case.stabilisation;
     let artificial = (st.artificial_viscosity > 0.0).then(|| Artificial::new(st.artificial_viscosity, c0, h));

@@ -32,7 +32,6 @@ impl<const D: usize> DensityDiffusion<D> for NoDiffusion {
 pub struct MolteniColagrossi<const D: usize> {
     /// 2 δ h c₀
     coef: f64,
-    eta2: f64,
     /// ρ₀ g / c₀²
     hydrostatic: Vector<D>,
 }
@@ -41,7 +40,6 @@ impl<const D: usize> MolteniColagrossi<D> {
     pub fn new(delta: f64, h: f64, c0: f64, rho0: f64, gravity: Vector<D>) -> Self {
         Self {
             coef: 2.0 * delta * h * c0,
-            eta2: 1e-4 * h * h,
             hydrostatic: gravity * (rho0 / (c0 * c0)),
         }
     }
@@ -53,8 +51,8 @@ impl<const D: usize> DensityDiffusion<D> for MolteniColagrossi<D> {
     }
     #[inline(always)]
     fn drho(&self, p: &Pair<D>) -> f64 {
-        let psi = p.rho_a - p.rho_b - self.hydrostatic.dot(&p.r_ab);
-        self.coef * p.m_b / p.rho_b * psi * p.r_ab.dot(&p.grad) / (p.r2 + self.eta2)
+        let psi = p.a.rho - p.b.rho - self.hydrostatic.dot(&p.r_ab);
+        self.coef * p.b.m * p.b.inv_rho * psi * p.r_dot_grad * p.inv_r2
     }
 }
 
@@ -62,6 +60,7 @@ impl<const D: usize> DensityDiffusion<D> for MolteniColagrossi<D> {
 mod tests {
     use super::*;
     use crate::kernel::{Kernel, Quartic};
+    use crate::physics::{Side, eta2};
 
     #[test]
     fn approximates_delta_h_c0_times_the_laplacian() {
@@ -82,15 +81,8 @@ mod tests {
                     continue;
                 }
                 let rho_b = rho(xb[1]);
-                let pair = Pair {
-                    r_ab,
-                    r2,
-                    grad: r_ab * k.grad_factor(r2.sqrt()),
-                    v_ab: Vector::zeros(),
-                    rho_a: rho(0.0),
-                    rho_b,
-                    m_b: rho_b * dx * dx,
-                };
+                let (a, b) = (Side::new(rho(0.0), 0.0), Side::new(rho_b, rho_b * dx * dx));
+                let pair = Pair::new(r_ab, r2, k.grad_factor(r2.sqrt()), eta2(h), Vector::zeros(), a, b);
                 sum += term.drho(&pair);
             }
         }
@@ -105,15 +97,8 @@ mod tests {
         let term = MolteniColagrossi::<2>::new(0.1, 0.01, c0, rho0, Vector::<2>::new(0.0, -g));
         let rho = |y: f64| rho0 * (1.0 - g * y / (c0 * c0));
         let r_ab = Vector::<2>::new(0.003, -0.007);
-        let pair = Pair {
-            r_ab,
-            r2: r_ab.norm_squared(),
-            grad: r_ab * -100.0,
-            v_ab: Vector::zeros(),
-            rho_a: rho(0.0),
-            rho_b: rho(0.007),
-            m_b: 0.01,
-        };
+        let (a, b) = (Side::new(rho(0.0), 0.0), Side::new(rho(0.007), 0.01));
+        let pair = Pair::new(r_ab, r_ab.norm_squared(), -100.0, eta2(0.01), Vector::zeros(), a, b);
         assert!(term.drho(&pair).abs() < 1e-12);
         let plain = MolteniColagrossi::<2>::new(0.1, 0.01, c0, rho0, Vector::zeros());
         assert!(plain.drho(&pair).abs() > 1e-6);

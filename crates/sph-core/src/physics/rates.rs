@@ -10,10 +10,10 @@
 
 use rayon::prelude::*;
 
-use super::Pair;
 use super::diffusion::DensityDiffusion;
 use super::viscosity::Viscosity;
 use super::walls::NoSlip;
+use super::{Pair, Side};
 use crate::grid::Grid;
 use crate::kernel::Kernel;
 use crate::particles::{Particles, Vector};
@@ -35,6 +35,8 @@ pub struct PairRates<K, V, F, N> {
     pub viscosity: V,
     pub diffusion: F,
     pub no_slip: N,
+    /// See [`super::eta2`].
+    pub eta2: f64,
 }
 
 impl<const D: usize, K, V, F, N> Rates<D> for PairRates<K, V, F, N>
@@ -62,31 +64,31 @@ where
             &particles.p[..n],
             &particles.mass[..n],
         );
+        // per particle once, not per pair: 1/ρ and p/ρ²
+        let inv_rho: Vec<f64> = rho.par_iter().with_min_len(4096).map(|r| 1.0 / r).collect();
+        let p_rho2: Vec<f64> = p.par_iter().zip(&inv_rho).with_min_len(4096).map(|(p, i)| p * i * i).collect();
+        let side = |b: usize| Side {
+            rho: rho[b],
+            inv_rho: inv_rho[b],
+            m: mass[b],
+        };
         let fluid: u64 = drho_fluid
             .par_iter_mut()
             .zip(acc[..n_fluid].par_iter_mut())
             .enumerate()
             .with_min_len(256)
             .map(|(a, (dr, ac))| {
-                let (xa, va, rho_a) = (pos[a], vel[a], rho[a]);
-                let pa = p[a] / (rho_a * rho_a);
+                let (xa, va, side_a, pa) = (pos[a], vel[a], side(a), p_rho2[a]);
                 let (mut sum_rho, mut sum_acc, mut count) = (0.0, Vector::<D>::zeros(), 0u64);
                 grid.for_each_neighbour(&xa, pos, |b, r_ab, r2| {
                     if b == a {
                         return;
                     }
-                    let (rho_b, p_b, m_b) = (rho[b], p[b], mass[b]);
-                    let pair = Pair {
-                        r_ab,
-                        r2,
-                        grad: r_ab * self.kernel.grad_factor(r2.sqrt()),
-                        v_ab: va - vel[b],
-                        rho_a,
-                        rho_b,
-                        m_b,
-                    };
+                    let factor = self.kernel.grad_factor(r2.sqrt());
+                    let pair = Pair::new(r_ab, r2, factor, self.eta2, va - vel[b], side_a, side(b));
+                    let m_b = pair.b.m;
                     sum_rho += m_b * pair.v_ab.dot(&pair.grad) + self.diffusion.drho(&pair);
-                    sum_acc -= pair.grad * (m_b * (pa + p_b / (rho_b * rho_b)));
+                    sum_acc -= pair.grad * (m_b * (pa + p_rho2[b]));
                     let v_visc = self.no_slip.relative_velocity(a, b, particles, &pair);
                     sum_acc += self.viscosity.accel(&pair, &v_visc);
                     count += 1;

@@ -1,6 +1,6 @@
 //! Viscous terms of the momentum equation, each a per-pair acceleration on particle a.
 
-use super::Pair;
+use super::{Pair, eta2};
 use crate::kernel::Kernel;
 use crate::particles::Vector;
 
@@ -39,23 +39,20 @@ impl<const D: usize> Viscosity<D> for Inviscid {
 pub struct Laminar {
     /// 2 K ν
     coef: f64,
-    /// η² = (0.01 h)², keeps the term finite as r → 0
-    eta2: f64,
 }
 
 impl Laminar {
     /// With the continuum coefficient K = 2(d + 2).
-    pub fn continuum(dimension: usize, nu: f64, h: f64) -> Self {
+    pub fn continuum(dimension: usize, nu: f64) -> Self {
         Self {
             coef: 4.0 * (dimension as f64 + 2.0) * nu,
-            eta2: 1e-4 * h * h,
         }
     }
 
     /// With K = 2 / S, S = Σ_b Δx^d (−F(r_b)) x_b² y_b² / (r_b² + η²) over a lattice of spacing `dx`
     /// around a particle (F = (1/r) dW/dr), so that a shear flow u_x(y) gets exactly ν ∂²u_x/∂y².
     pub fn lattice<const D: usize>(kernel: &impl Kernel, nu: f64, h: f64, dx: f64) -> Self {
-        let eta2 = 1e-4 * h * h;
+        let eta2 = eta2(h);
         let n = (kernel.radius() / dx).ceil() as i64;
         let side = (2 * n + 1) as usize;
         let mut moment = 0.0;
@@ -73,7 +70,6 @@ impl Laminar {
         }
         Self {
             coef: 2.0 * (2.0 / moment) * nu,
-            eta2,
         }
     }
 }
@@ -84,7 +80,7 @@ impl<const D: usize> Viscosity<D> for Laminar {
     }
     #[inline(always)]
     fn accel(&self, p: &Pair<D>, v_ab: &Vector<D>) -> Vector<D> {
-        p.grad * (p.m_b * self.coef / (p.rho_a + p.rho_b) * v_ab.dot(&p.r_ab) / (p.r2 + self.eta2))
+        p.grad * (p.b.m * self.coef / (p.a.rho + p.b.rho) * v_ab.dot(&p.r_ab) * p.inv_r2)
     }
 }
 
@@ -93,12 +89,11 @@ impl<const D: usize> Viscosity<D> for Laminar {
 #[derive(Clone, Copy, Debug)]
 pub struct MorrisViscosity {
     nu: f64,
-    eta2: f64,
 }
 
 impl MorrisViscosity {
-    pub fn new(nu: f64, h: f64) -> Self {
-        Self { nu, eta2: 1e-4 * h * h }
+    pub fn new(nu: f64) -> Self {
+        Self { nu }
     }
 }
 
@@ -108,7 +103,8 @@ impl<const D: usize> Viscosity<D> for MorrisViscosity {
     }
     #[inline(always)]
     fn accel(&self, p: &Pair<D>, v_ab: &Vector<D>) -> Vector<D> {
-        v_ab * (p.m_b * self.nu * (p.rho_a + p.rho_b) / (p.rho_a * p.rho_b) * p.r_ab.dot(&p.grad) / (p.r2 + self.eta2))
+        // (ρₐ + ρ_b) / (ρₐ ρ_b) = 1/ρₐ + 1/ρ_b
+        v_ab * (p.b.m * self.nu * (p.a.inv_rho + p.b.inv_rho) * p.r_dot_grad * p.inv_r2)
     }
 }
 
@@ -120,14 +116,12 @@ impl<const D: usize> Viscosity<D> for MorrisViscosity {
 pub struct Artificial {
     /// 2 α c₀ h (the 2 from 1/ρ̄ = 2/(ρₐ + ρ_b))
     coef: f64,
-    eta2: f64,
 }
 
 impl Artificial {
     pub fn new(alpha: f64, c0: f64, h: f64) -> Self {
         Self {
             coef: 2.0 * alpha * c0 * h,
-            eta2: 1e-4 * h * h,
         }
     }
 }
@@ -142,7 +136,7 @@ impl<const D: usize> Viscosity<D> for Artificial {
         if vr >= 0.0 {
             return Vector::zeros();
         }
-        p.grad * (p.m_b * self.coef * vr / ((p.rho_a + p.rho_b) * (p.r2 + self.eta2)))
+        p.grad * (p.b.m * self.coef * vr * p.inv_r2 / (p.a.rho + p.b.rho))
     }
 }
 
@@ -163,6 +157,7 @@ impl<const D: usize, A: Viscosity<D>, B: Viscosity<D>> Viscosity<D> for (A, B) {
 mod tests {
     use super::*;
     use crate::kernel::Quartic;
+    use crate::physics::Side;
 
     /// The term's ratio to ν∇²u_x at a lattice particle for u_x = y² (so ∇²u_x = 2).
     fn laplacian_ratio<const D: usize>(term: &impl Viscosity<D>, k: &Quartic<D>, dx: f64, nu: f64) -> f64 {
@@ -189,15 +184,8 @@ mod tests {
             if r2 == 0.0 || r2 >= k.radius().powi(2) {
                 continue;
             }
-            let pair = Pair {
-                r_ab,
-                r2,
-                grad: r_ab * k.grad_factor(r2.sqrt()),
-                v_ab: field(&xa) - field(&xb),
-                rho_a: rho,
-                rho_b: rho,
-                m_b: m,
-            };
+            let side = Side::new(rho, m);
+            let pair = Pair::new(r_ab, r2, k.grad_factor(r2.sqrt()), eta2(k.h()), field(&xa) - field(&xb), side, side);
             acc += term.accel(&pair, &pair.v_ab);
         }
         acc[0] / (2.0 * nu)
@@ -211,13 +199,13 @@ mod tests {
             let k = Quartic::<D>::new(h);
             let lattice = laplacian_ratio(&Laminar::lattice::<D>(&k, nu, h, dx), &k, dx, nu);
             assert!((lattice - 1.0).abs() < 1e-9, "{D}D h/dx {ratio}: {lattice}");
-            let morris = laplacian_ratio(&MorrisViscosity::new(nu, h), &k, dx, nu);
+            let morris = laplacian_ratio(&MorrisViscosity::new(nu), &k, dx, nu);
             assert!((morris - 1.0).abs() < 0.01, "{D}D h/dx {ratio}: {morris}");
         }
         // the continuum coefficient falls short on a coarse lattice, and converges as h/Δx grows
         let at = |ratio: f64| {
             let k = Quartic::<D>::new(ratio * dx);
-            laplacian_ratio(&Laminar::continuum(D, nu, ratio * dx), &k, dx, nu)
+            laplacian_ratio(&Laminar::continuum(D, nu), &k, dx, nu)
         };
         assert!((at(1.2) - continuum_low).abs() < 0.005, "{D}D: {}", at(1.2));
         assert!((at(3.0) - 1.0).abs() < 0.005, "{D}D: {}", at(3.0));
@@ -236,15 +224,16 @@ mod tests {
     #[test]
     fn artificial_viscosity_only_acts_on_approaching_pairs() {
         let term = Artificial::new(0.1, 10.0, 0.01);
-        let base = Pair {
-            r_ab: Vector::<2>::new(0.01, 0.0),
-            r2: 1e-4,
-            grad: Vector::<2>::new(-3.0, 0.0),
-            v_ab: Vector::<2>::new(-1.0, 0.0),
-            rho_a: 1000.0,
-            rho_b: 1000.0,
-            m_b: 0.1,
-        };
+        let side = Side::new(1000.0, 0.1);
+        let base = Pair::new(
+            Vector::<2>::new(0.01, 0.0),
+            1e-4,
+            -300.0,
+            eta2(0.01),
+            Vector::<2>::new(-1.0, 0.0),
+            side,
+            side,
+        );
         let approaching = term.accel(&base, &base.v_ab);
         // it pushes a away from b (along +r_ab)
         assert!(approaching[0] > 0.0);

@@ -209,6 +209,11 @@ impl<const D: usize> LennardJones<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::Side;
+
+    fn unit() -> Side {
+        Side::new(1.0, 1.0)
+    }
 
     fn floor() -> Plane<2> {
         Plane {
@@ -230,15 +235,7 @@ mod tests {
             beta_max: f64::INFINITY,
             min_distance: 0.0,
         };
-        let pair = Pair {
-            r_ab: p.pos[0] - p.pos[1],
-            r2: 0.0,
-            grad: Vector::zeros(),
-            v_ab: p.vel[0] - p.vel[1],
-            rho_a: 1.0,
-            rho_b: 1.0,
-            m_b: 1.0,
-        };
+        let pair = Pair::new(p.pos[0] - p.pos[1], 0.0, 0.0, 1.0, p.vel[0] - p.vel[1], unit(), unit());
         let rel = m.relative_velocity(0, 1, &p, &pair);
         assert!((rel - (u(0.3) - u(-0.5))).norm() < 1e-12);
     }
@@ -282,15 +279,7 @@ mod tests {
         // the image moves with its source, the normal velocity reversed
         assert!((p.vel[2] - Vector::<2>::new(1.0, 1.0)).norm() < 1e-12);
         // the viscous term sees 2 v_w − v = (3, 1), v_w = (2, 0)
-        let pair = Pair {
-            r_ab: p.pos[0] - p.pos[2],
-            r2: 0.0,
-            grad: Vector::zeros(),
-            v_ab: p.vel[0] - p.vel[2],
-            rho_a: 1.0,
-            rho_b: 1.0,
-            m_b: 1.0,
-        };
+        let pair = Pair::new(p.pos[0] - p.pos[2], 0.0, 0.0, 1.0, p.vel[0] - p.vel[2], unit(), unit());
         let no_slip = MirrorNoSlip { planes: m.planes.clone() };
         assert!((no_slip.relative_velocity(0, 2, &p, &pair) - (p.vel[0] - Vector::<2>::new(3.0, 1.0))).norm() < 1e-12);
         assert!((p.pos[3] - Vector::<2>::new(-0.4, -0.25)).norm() < 1e-12);
