@@ -58,6 +58,9 @@ fn bad_values_name_key_and_value() {
         ("geometry.length", "0.05", "geometry.length"),
         ("averaging.cell_size", "1e-9", "averaging.cell_size"),
         ("particles.spacing", "1e-7", "memory"),
+        ("output.snapshot_interval", "-1.0", "output.snapshot_interval = -1"),
+        ("output.fields", "[\"rho\", \"rho\"]", "output.fields"),
+        ("output.fields", "[\"colour\"]", "colour"),
     ] {
         let e = err(&text(), &[(key, value)]);
         assert!(e.contains(needle), "{key}={value}: {e}");

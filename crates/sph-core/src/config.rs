@@ -33,6 +33,38 @@ pub struct Case {
     pub stabilisation: Stabilisation,
     #[serde(default)]
     pub monitors: MonitorBounds,
+    /// Snapshots of the particle fields; absent: none.
+    #[serde(default)]
+    pub output: Option<Output>,
+}
+
+/// `[output]`: snapshots of the particle fields (the `sph` command writes them to HDF5).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Simulated seconds between snapshots, taken at the first step at or after each multiple
+    /// (the step is not shortened to land on it); absent: the final state only.
+    #[serde(default)]
+    pub snapshot_interval: Option<f64>,
+    /// The fields each snapshot holds beside the positions (default: all).
+    #[serde(default = "all_snapshot_fields")]
+    pub fields: Vec<SnapshotField>,
+}
+
+/// A per-particle field a snapshot can hold.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SnapshotField {
+    Velocity,
+    Rho,
+    P,
+    Mass,
+    Kind,
+}
+
+fn all_snapshot_fields() -> Vec<SnapshotField> {
+    use SnapshotField::*;
+    vec![Velocity, Rho, P, Mass, Kind]
 }
 
 /// `[monitors]`: the bounds the state is held to after each step (see [`crate::monitors`]);
@@ -603,6 +635,16 @@ impl Case {
                 positive("averaging.cell_size", c)?;
             }
             non_negative("averaging.t_start", a.t_start)?;
+        }
+        if let Some(o) = &self.output {
+            if let Some(i) = o.snapshot_interval {
+                positive("output.snapshot_interval", i)?;
+            }
+            for (k, f) in o.fields.iter().enumerate() {
+                if o.fields[..k].contains(f) {
+                    return Err(Error::invalid("output.fields", format!("{:?}", o.fields), "names a field twice"));
+                }
+            }
         }
         Ok(())
     }

@@ -82,6 +82,18 @@ pub struct Fields {
     pub kind: Vec<u8>,
 }
 
+/// The layout of the background grid: cell `c` spans `origin + c × cell_size` to
+/// `origin + (c + 1) × cell_size`; [`AnySimulation::averages`] lists cells axis 0 fastest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GridShape {
+    /// The lower corner of the first cell.
+    pub origin: Vec<f64>,
+    /// Edge length of a cell.
+    pub cell_size: f64,
+    /// Cells along each axis.
+    pub dims: Vec<usize>,
+}
+
 impl AnySimulation {
     /// Builds the case's scene.
     pub fn new(case: &Case, default_name: &str) -> Result<Self> {
@@ -129,6 +141,18 @@ impl AnySimulation {
         both!(self, s => s.averaging().map(|g| {
             let cells = if time_average { g.time_averages() } else { g.space_averages() };
             cells.into_iter().map(|(x, c)| (x.as_slice().to_vec(), c)).collect()
+        }))
+    }
+
+    /// The background grid's layout, if the case has one.
+    pub fn averaging_grid(&self) -> Option<GridShape> {
+        both!(self, s => s.averaging().map(|g| {
+            let corner = g.centre(&g.dims().map(|_| 0)).add_scalar(-0.5 * g.cell_size());
+            GridShape {
+                origin: corner.as_slice().to_vec(),
+                cell_size: g.cell_size(),
+                dims: g.dims().to_vec(),
+            }
         }))
     }
 
