@@ -1,7 +1,14 @@
 //! The `sph` command: runs TOML-described SPH cases and writes their reports.
 
 mod convergence;
+#[cfg(feature = "hdf5")]
+mod h5part;
 mod output;
+mod progress;
+mod recording;
+mod snapshots;
+#[cfg(feature = "hdf5")]
+mod xdmf;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -60,7 +67,7 @@ fn stem(path: &Path) -> String {
     path.file_stem().map_or_else(|| "case".into(), |s| s.to_string_lossy().into_owned())
 }
 
-fn run(args: RunArgs) -> Result<bool> {
+fn run(args: RunArgs) -> Result<ExitCode> {
     let case = load_case(&args.case, &args.set)?;
     let name = stem(&args.case);
     let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&name));
@@ -80,17 +87,14 @@ fn run(args: RunArgs) -> Result<bool> {
         );
     }
     let quiet = args.quiet;
-    let mut last_print = std::time::Instant::now();
-    let t_end = sim.t_end();
-    sim.run(f64::INFINITY, args.max_steps, |s| {
-        if !quiet && last_print.elapsed().as_secs_f64() > 5.0 {
-            let (t, steps) = (s.time(), s.steps());
-            eprintln!("  t = {t:.4e} s ({:.0} %), {steps} steps", 100.0 * t / t_end);
-            last_print = std::time::Instant::now();
-        }
-        true
-    });
-    let summary = sim.summary();
+    let mut recording = recording::Recording::start(&out, &args.case, &case, &sim, quiet)?;
+    sim.run(f64::INFINITY, args.max_steps, |s| recording.step(s));
+    let interrupted = recording.interrupted();
+    recording.finish(&sim)?;
+    let mut summary = sim.summary();
+    if interrupted {
+        summary.status = "interrupted".into();
+    }
     if !quiet {
         for e in &summary.errors {
             eprintln!(
@@ -114,9 +118,13 @@ fn run(args: RunArgs) -> Result<bool> {
     }
     if let Some(d) = &summary.diagnosis {
         eprintln!("error: {}: {d}", args.case.display());
-        return Ok(false);
+        return Ok(ExitCode::from(2));
     }
-    Ok(true)
+    if interrupted {
+        eprintln!("error: {}: interrupted", args.case.display());
+        return Ok(ExitCode::from(recording::INTERRUPTED));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn main() -> ExitCode {
@@ -128,11 +136,10 @@ fn main() -> ExitCode {
     let cli = Cli::parse_from(argv);
     let result = match cli.command {
         Command::Run(args) => run(args),
-        Command::Convergence(args) => convergence::run(args),
+        Command::Convergence(args) => convergence::run(args).map(|ok| ExitCode::from(if ok { 0 } else { 2 })),
     };
     match result {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::from(2),
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

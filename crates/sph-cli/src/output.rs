@@ -60,6 +60,7 @@ pub fn write_all(dir: &Path, case: &Case, sim: &AnySimulation, summary: &Summary
     write(&dir.join("particles.csv"), &csv)
 }
 
-fn toml_text(case: &Case) -> Result<String> {
+/// The case as run, as TOML.
+pub fn toml_text(case: &Case) -> Result<String> {
     toml::to_string(case).context("cannot write the case back as TOML")
 }

@@ -110,3 +110,25 @@ fn bad_input_fails_naming_file_and_key() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("KEY=VALUE"));
 }
+
+#[cfg(not(feature = "hdf5"))]
+#[test]
+fn snapshots_are_refused_without_hdf5() {
+    let out = sph()
+        .args([
+            "run",
+            "cases/couette.toml",
+            "--max-steps",
+            "1",
+            "--set",
+            "output.snapshot_interval=1.0",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("cases/couette.toml") && err.contains("output") && err.contains("HDF5"),
+        "{err}"
+    );
+}

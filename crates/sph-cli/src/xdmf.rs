@@ -1,0 +1,119 @@
+//! The XDMF file beside `snapshots.h5`: a temporal collection of Polyvertex grids, one per
+//! `Step#N`, and the background grid as a CoRectMesh with cell-centred averages, so that
+//! ParaView and VisIt open the whole series.
+
+use std::fmt::Write as _;
+
+use sph_core::GridShape;
+
+/// The element type of a dataset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Number {
+    F64,
+    U8,
+}
+
+impl Number {
+    fn xdmf(self) -> &'static str {
+        match self {
+            Self::F64 => r#"NumberType="Float" Precision="8""#,
+            Self::U8 => r#"NumberType="UChar" Precision="1""#,
+        }
+    }
+}
+
+/// What the HDF5 file holds.
+pub struct Description<'a> {
+    /// The HDF5 file's name, relative to the XDMF file.
+    pub h5: &'a str,
+    pub dimension: usize,
+    /// Particles per step.
+    pub particles: usize,
+    /// `TimeValue` of `Step#0`, `Step#1`, …
+    pub times: &'a [f64],
+    /// The datasets of every step (the positions `x`, `y`, `z` first).
+    pub datasets: &'a [(&'static str, Number)],
+    pub grid: Option<Grid<'a>>,
+}
+
+/// The background grid: groups `grid/<group>` each holding the same cell datasets, shaped
+/// as the cells with axis 0 fastest (HDF5 dimensions z, y, x).
+pub struct Grid<'a> {
+    pub shape: &'a GridShape,
+    pub groups: &'a [&'static str],
+    pub datasets: &'a [&'static str],
+}
+
+/// The XDMF (version 3) text.
+pub fn text(d: &Description) -> String {
+    let mut x = String::from("<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n");
+    x += "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    let n = d.particles;
+    let geometry = if d.dimension == 3 { "X_Y_Z" } else { "X_Y" };
+    let item = |x: &mut String, indent: &str, dims: &str, number: Number, path: &str| {
+        let _ = writeln!(
+            x,
+            "{indent}<DataItem Dimensions=\"{dims}\" {} Format=\"HDF\">{}:{path}</DataItem>",
+            number.xdmf(),
+            d.h5
+        );
+    };
+    for (step, time) in d.times.iter().enumerate() {
+        let _ = writeln!(x, "      <Grid Name=\"Step#{step}\" GridType=\"Uniform\">");
+        let _ = writeln!(x, "        <Time Value=\"{time:e}\"/>");
+        let _ = writeln!(
+            x,
+            "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\"/>"
+        );
+        let _ = writeln!(x, "        <Geometry GeometryType=\"{geometry}\">");
+        let (positions, fields) = d.datasets.split_at(d.dimension);
+        for (name, number) in positions {
+            item(&mut x, "          ", &n.to_string(), *number, &format!("/Step#{step}/{name}"));
+        }
+        x += "        </Geometry>\n";
+        for (name, number) in fields {
+            let _ = writeln!(x, "        <Attribute Name=\"{name}\" AttributeType=\"Scalar\" Center=\"Node\">");
+            item(&mut x, "          ", &n.to_string(), *number, &format!("/Step#{step}/{name}"));
+            x += "        </Attribute>\n";
+        }
+        x += "      </Grid>\n";
+    }
+    x += "    </Grid>\n";
+    if let Some(g) = &d.grid {
+        let reversed = |v: Vec<String>| v.into_iter().rev().collect::<Vec<_>>().join(" ");
+        let dims = g.shape.dims.len();
+        let cells = reversed(g.shape.dims.iter().map(|n| n.to_string()).collect());
+        let nodes = reversed(g.shape.dims.iter().map(|n| (n + 1).to_string()).collect());
+        let origin = reversed(g.shape.origin.iter().map(|o| format!("{o:e}")).collect());
+        let spacing = reversed(vec![format!("{:e}", g.shape.cell_size); dims]);
+        let (topology, geometry) = if dims == 3 {
+            ("3DCoRectMesh", "ORIGIN_DXDYDZ")
+        } else {
+            ("2DCoRectMesh", "ORIGIN_DXDY")
+        };
+        x += "    <Grid Name=\"background_grid\" GridType=\"Uniform\">\n";
+        let _ = writeln!(x, "      <Topology TopologyType=\"{topology}\" Dimensions=\"{nodes}\"/>");
+        let _ = writeln!(x, "      <Geometry GeometryType=\"{geometry}\">");
+        for values in [origin, spacing] {
+            let _ = writeln!(
+                x,
+                "        <DataItem Dimensions=\"{dims}\" {} Format=\"XML\">{values}</DataItem>",
+                Number::F64.xdmf()
+            );
+        }
+        x += "      </Geometry>\n";
+        for group in g.groups {
+            for name in g.datasets {
+                let _ = writeln!(
+                    x,
+                    "      <Attribute Name=\"{name}_{group}\" AttributeType=\"Scalar\" Center=\"Cell\">"
+                );
+                item(&mut x, "        ", &cells, Number::F64, &format!("/grid/{group}/{name}"));
+                x += "      </Attribute>\n";
+            }
+        }
+        x += "    </Grid>\n";
+    }
+    x += "  </Domain>\n</Xdmf>\n";
+    x
+}
