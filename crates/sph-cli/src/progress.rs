@@ -4,7 +4,7 @@
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{HumanDuration, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sph_core::View;
 
 /// How long a run goes before the bar appears.
@@ -90,7 +90,7 @@ impl Progress {
         let rate = (steps - self.steps0) as f64 / elapsed.max(1e-9);
         let (dt, limit) = view.last_dt();
         let left = if fraction > 0.0 {
-            format!("{:.0} s", elapsed * (1.0 - fraction) / fraction)
+            HumanDuration(Duration::from_secs_f64(elapsed * (1.0 - fraction) / fraction)).to_string()
         } else {
             "?".into()
         };

@@ -100,7 +100,9 @@ fn snapshots_hold_the_fields_at_each_interval_and_the_final_state() {
     let grid = file.group("grid").unwrap();
     let dims: Vec<u64> = grid.attr("dims").unwrap().read_raw().unwrap();
     let spacing: Vec<f64> = grid.attr("spacing").unwrap().read_raw().unwrap();
+    let origin: Vec<f64> = grid.attr("origin").unwrap().read_raw().unwrap();
     assert_eq!(dims, [12, 10]);
+    assert!(origin.iter().all(|o| o.abs() < 1e-12), "{origin:?}");
     assert!(spacing.iter().all(|&s| (s - 0.1).abs() < 1e-12));
     for group in ["space", "time"] {
         let g = grid.group(group).unwrap();
@@ -120,6 +122,54 @@ fn snapshots_hold_the_fields_at_each_interval_and_the_final_state() {
     }
 }
 
+/// Parses `out/snapshots.xmf`, checks that each HDF DataItem names a dataset of
+/// `out/snapshots.h5` with the stated dimensions and precision, and calls `check` with the
+/// document and the number of such items.
+fn check_xdmf(out: &Path, check: impl Fn(&roxmltree::Document, &hdf5::File, usize)) {
+    let file = hdf5::File::open(out.join("snapshots.h5")).unwrap();
+    let text = std::fs::read_to_string(out.join("snapshots.xmf")).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let mut heavy = 0;
+    for item in doc.descendants().filter(|n| n.has_tag_name("DataItem")) {
+        let dims: Vec<usize> = item
+            .attribute("Dimensions")
+            .unwrap()
+            .split(' ')
+            .map(|d| d.parse().unwrap())
+            .collect();
+        if item.attribute("Format") != Some("HDF") {
+            assert_eq!(item.text().unwrap().split(' ').count(), dims[0]);
+            continue;
+        }
+        heavy += 1;
+        let (name, path) = item.text().unwrap().split_once(':').unwrap();
+        assert_eq!(name, "snapshots.h5");
+        let ds = file.dataset(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        assert_eq!(ds.shape(), dims, "{path}");
+        let precision: usize = item.attribute("Precision").unwrap().parse().unwrap();
+        assert_eq!(ds.dtype().unwrap().size(), precision, "{path}");
+    }
+    let collection = doc
+        .descendants()
+        .find(|n| n.attribute("CollectionType") == Some("Temporal"))
+        .unwrap();
+    let grids: Vec<_> = collection.children().filter(|n| n.has_tag_name("Grid")).collect();
+    assert_eq!(grids.len(), steps(&file).len());
+    for (k, g) in grids.iter().enumerate() {
+        assert_eq!(g.attribute("Name"), Some(format!("Step#{k}").as_str()));
+        let time = g.children().find(|n| n.has_tag_name("Time")).unwrap();
+        let t: f64 = time.attribute("Value").unwrap().parse().unwrap();
+        assert_eq!(t, scalar::<f64>(&file.group(&format!("Step#{k}")).unwrap(), "TimeValue"));
+    }
+    check(&doc, &file, heavy);
+}
+
+/// The attribute `name` of the first element with tag `tag` under the grid named `grid`.
+fn attribute<'a>(doc: &'a roxmltree::Document, grid: &str, tag: &str, name: &str) -> &'a str {
+    let g = doc.descendants().find(|n| n.attribute("Name") == Some(grid)).unwrap();
+    g.children().find(|n| n.has_tag_name(tag)).unwrap().attribute(name).unwrap()
+}
+
 #[test]
 fn xdmf_points_at_datasets_that_exist_with_the_stated_dimensions() {
     let out = tmp("xdmf");
@@ -131,47 +181,49 @@ fn xdmf_points_at_datasets_that_exist_with_the_stated_dimensions() {
             "averaging.t_start=0.25",
         ],
     );
-    let file = hdf5::File::open(out.join("snapshots.h5")).unwrap();
-    let text = std::fs::read_to_string(out.join("snapshots.xmf")).unwrap();
-    let doc = roxmltree::Document::parse(&text).unwrap();
-    let collection = doc
-        .descendants()
-        .find(|n| n.attribute("CollectionType") == Some("Temporal"))
-        .unwrap();
-    let grids: Vec<_> = collection.children().filter(|n| n.has_tag_name("Grid")).collect();
-    assert_eq!(grids.len(), steps(&file).len());
-    assert_eq!(grids.len(), 4, "t = 0, 0.2, 0.4, 0.5");
-    let mut heavy = 0;
-    for item in doc.descendants().filter(|n| n.has_tag_name("DataItem")) {
-        let dims: Vec<usize> = item
-            .attribute("Dimensions")
-            .unwrap()
-            .split(' ')
-            .map(|d| d.parse().unwrap())
-            .collect();
-        if item.attribute("Format") != Some("HDF") {
-            continue;
-        }
-        heavy += 1;
-        let (name, path) = item.text().unwrap().split_once(':').unwrap();
-        assert_eq!(name, "snapshots.h5");
-        let ds = file.dataset(path).unwrap_or_else(|e| panic!("{path}: {e}"));
-        assert_eq!(ds.shape(), dims, "{path}");
-        let precision: usize = item.attribute("Precision").unwrap().parse().unwrap();
-        assert_eq!(ds.dtype().unwrap().size(), precision, "{path}");
+    check_xdmf(&out, |doc, file, heavy| {
+        assert_eq!(steps(file).len(), 4, "t = 0, 0.2, 0.4, 0.5");
+        // x, y, rho, kind per step; vx, vy, rho, p, count for the grid's space and time averages
+        assert_eq!(heavy, 4 * 4 + 2 * 5);
+        assert_eq!(attribute(doc, "Step#2", "Geometry", "GeometryType"), "X_Y");
+        assert_eq!(attribute(doc, "background_grid", "Topology", "TopologyType"), "2DCoRectMesh");
+        assert_eq!(
+            attribute(doc, "background_grid", "Topology", "Dimensions"),
+            "11 13",
+            "nodes, y then x"
+        );
+    });
+}
+
+#[test]
+fn a_3d_run_has_z_and_a_3d_mesh() {
+    let out = tmp("xdmf-3d");
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sph"));
+    c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    c.args(["run", "cases/couette.toml", "--quiet", "--max-steps", "5", "--out"])
+        .arg(&out);
+    for s in [
+        "dimension=3",
+        "particles.spacing=0.25",
+        "averaging.cell_size=0.25",
+        "averaging.t_start=0.0",
+        "output.snapshot_interval=1e-3",
+    ] {
+        c.args(["--set", s]);
     }
-    // x, y, rho, kind per step; vx, vy, rho, p, count for the grid's space and time averages
-    assert_eq!(heavy, 4 * 4 + 2 * 5);
-    for (k, g) in grids.iter().enumerate() {
-        assert_eq!(g.attribute("Name"), Some(format!("Step#{k}").as_str()));
-        let time = g.children().find(|n| n.has_tag_name("Time")).unwrap();
-        let t: f64 = time.attribute("Value").unwrap().parse().unwrap();
-        assert_eq!(t, scalar::<f64>(&file.group(&format!("Step#{k}")).unwrap(), "TimeValue"));
-    }
-    let mesh = doc.descendants().find(|n| n.attribute("Name") == Some("background_grid")).unwrap();
-    let topology = mesh.children().find(|n| n.has_tag_name("Topology")).unwrap();
-    assert_eq!(topology.attribute("TopologyType"), Some("2DCoRectMesh"));
-    assert_eq!(topology.attribute("Dimensions"), Some("11 13"), "nodes, y then x");
+    assert!(c.status().unwrap().success());
+    check_xdmf(&out, |doc, file, heavy| {
+        let n = steps(file).len();
+        assert_eq!(n, 6, "the initial state and 5 steps of 2e-3 s");
+        // x, y, z, vx, vy, vz, rho, p, mass, kind per step; vx, vy, vz, rho, p, count per average
+        assert_eq!(heavy, n * 10 + 2 * 6);
+        assert_eq!(attribute(doc, "Step#0", "Geometry", "GeometryType"), "X_Y_Z");
+        assert_eq!(attribute(doc, "background_grid", "Topology", "TopologyType"), "3DCoRectMesh");
+        // 3 m × 1 m × 3 m in cells of 0.25 m, nodes listed z, y, x
+        assert_eq!(attribute(doc, "background_grid", "Topology", "Dimensions"), "13 5 13");
+        let z = column(&file.group("Step#5").unwrap(), "z");
+        assert!(z.iter().all(|z| (0.0..3.0).contains(z)));
+    });
 }
 
 #[test]
