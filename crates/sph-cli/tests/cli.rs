@@ -1,19 +1,8 @@
 //! The `sph` command end to end.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
-fn sph() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sph"));
-    c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
-    c
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sph-cli-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use common::{sph, tmp};
 
 #[test]
 fn run_writes_summary_and_profiles() {

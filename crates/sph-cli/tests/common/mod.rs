@@ -1,0 +1,18 @@
+//! Helpers of the command's end-to-end tests.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+/// The `sph` binary, run from the repository root.
+pub fn sph() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sph"));
+    c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    c
+}
+
+/// An empty temporary folder name for test `name`.
+pub fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sph-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
