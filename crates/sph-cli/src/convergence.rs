@@ -15,6 +15,7 @@ use anyhow::{Context, Result, bail};
 use serde_json::{Value, json};
 use sph_core::AnySimulation;
 
+use crate::chart::{self, Axes, Curve, Mark};
 use crate::{load_case, stem};
 
 #[derive(clap::Args)]
@@ -250,99 +251,47 @@ fn write_json(path: &Path, case: &Path, rows: &[Row], orders: &[Order]) -> Resul
     std::fs::write(path, serde_json::to_string_pretty(&doc)?).with_context(|| format!("{}: cannot write", path.display()))
 }
 
-/// Registers a system sans-serif font for the plot's text, if one is found.
-fn register_font() -> bool {
-    const FONTS: [&str; 3] = [
-        "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-        "/usr/share/fonts/TTF/DejaVuSans.ttf",
-        "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    ];
-    FONTS.iter().find_map(|p| std::fs::read(p).ok()).is_some_and(|bytes| {
-        plotters::style::register_font(
-            "sans-serif",
-            plotters::style::FontStyle::Normal,
-            Box::leak(bytes.into_boxed_slice()),
-        )
-        .is_ok()
-    })
-}
-
 /// Error (the last column) against wall time, log-log, one curve per group and time step;
-/// axis labels and a legend where a system font is found, the bare curves otherwise.
+/// nothing is written if no run has a positive error.
 fn plot(path: &Path, rows: &[Row], column: &str) -> Result<()> {
-    use plotters::prelude::*;
-    let mut curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    use plotters::prelude::SeriesLabelPosition;
+    let mut curves: Vec<Curve> = Vec::new();
     for r in rows.iter().filter(|r| r.status == "ok") {
         let Some(&(_, e)) = r.errors.iter().find(|(c, _)| c == column) else {
             continue;
         };
+        if r.wall_seconds <= 0.0 || e <= 0.0 {
+            continue;
+        }
         let label = match r.dt {
             Some(dt) => format!("{} dt={dt:e}", r.group),
             None => r.group.clone(),
         };
-        match curves.iter_mut().find(|c| c.0 == label) {
-            Some(c) => c.1.push((r.wall_seconds, e)),
-            None => curves.push((label, vec![(r.wall_seconds, e)])),
+        match curves.iter_mut().find(|c| c.label.as_ref() == Some(&label)) {
+            Some(c) => c.points.push((r.wall_seconds, e)),
+            None => curves.push(Curve {
+                color: chart::colour(curves.len()),
+                label: Some(label),
+                points: vec![(r.wall_seconds, e)],
+                mark: Mark::LineDots,
+            }),
         }
     }
-    let points: Vec<(f64, f64)> = curves
-        .iter()
-        .flat_map(|c| c.1.iter().copied())
-        .filter(|p| p.0 > 0.0 && p.1 > 0.0)
-        .collect();
-    if points.is_empty() {
+    if curves.is_empty() {
         return Ok(());
     }
-    let span = |v: Vec<f64>| {
-        let (lo, hi) = v.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
-        (lo / 1.5)..(hi * 1.5)
+    for c in &mut curves {
+        c.points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    let axes = Axes {
+        title: format!("{column} against wall time"),
+        x_desc: "wall time (s)".into(),
+        y_desc: column.into(),
+        x_log: true,
+        y_log: true,
+        legend: SeriesLabelPosition::UpperRight,
     };
-    let xs = span(points.iter().map(|p| p.0).collect());
-    let ys = span(points.iter().map(|p| p.1).collect());
-    let text = register_font();
-    let root = BitMapBackend::new(path, (800, 600)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let mut builder = ChartBuilder::on(&root);
-    builder.margin(20);
-    if text {
-        builder
-            .caption(format!("{column} against wall time"), ("sans-serif", 22))
-            .x_label_area_size(45)
-            .y_label_area_size(70);
-    }
-    let mut chart = builder.build_cartesian_2d(xs.log_scale(), ys.log_scale())?;
-    let mut mesh = chart.configure_mesh();
-    mesh.light_line_style(WHITE);
-    if text {
-        mesh.x_desc("wall time (s)")
-            .y_desc(column)
-            .x_label_formatter(&|x| format!("{x:.1e}"))
-            .y_label_formatter(&|y| format!("{y:.1e}"));
-    } else {
-        mesh.x_labels(0).y_labels(0);
-    }
-    mesh.draw()?;
-    for (i, (label, pts)) in curves.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        let mut pts = pts.clone();
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let series = chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?;
-        if text {
-            series
-                .label(label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
-        }
-        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
-    }
-    if text {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-    }
-    root.present()?;
-    Ok(())
+    chart::write_png(path, &axes, &curves)
 }
 
 /// Runs the study; false if any run went unstable.

@@ -1,7 +1,11 @@
 //! The `sph` command: runs TOML-described SPH cases and writes their reports.
 
+mod animation;
+mod chart;
 mod convergence;
 mod output;
+mod plots;
+mod scatter;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -43,6 +47,10 @@ struct RunArgs {
     /// Print nothing but errors.
     #[arg(long)]
     quiet: bool,
+    /// Also write pictures into OUT/plots/: profiles, errors, dam-break curves, particle
+    /// snapshots and the animation particles.gif.
+    #[arg(long)]
+    plots: bool,
 }
 
 /// Reads and checks a case file with overrides; errors name the file.
@@ -58,6 +66,15 @@ pub fn load_case(path: &Path, set: &[String]) -> Result<Case> {
 
 fn stem(path: &Path) -> String {
     path.file_stem().map_or_else(|| "case".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Creates `dir` and the animation's recorder: speeds on 0..max_speed (the case's, or c₀/10).
+fn start_animation(dir: &Path, case: &Case, sim: &AnySimulation) -> Result<animation::Recorder> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the plots folder", dir.display()))?;
+    let summary = sim.summary();
+    let max_speed = case.fluid.max_speed.unwrap_or(summary.sound_speed / 10.0);
+    let gif = dir.join("particles.gif");
+    animation::Recorder::new(&gif, &summary.case, &sim.fields(), summary.spacing, max_speed, sim.t_end())
 }
 
 fn run(args: RunArgs) -> Result<bool> {
@@ -82,7 +99,15 @@ fn run(args: RunArgs) -> Result<bool> {
     let quiet = args.quiet;
     let mut last_print = std::time::Instant::now();
     let t_end = sim.t_end();
+    let plots_dir = out.join("plots");
+    let mut recorder = match args.plots {
+        true => Some(start_animation(&plots_dir, &case, &sim)?),
+        false => None,
+    };
     sim.run(f64::INFINITY, args.max_steps, |s| {
+        if let Some(r) = recorder.as_mut() {
+            r.observe(s);
+        }
         if !quiet && last_print.elapsed().as_secs_f64() > 5.0 {
             let (t, steps) = (s.time(), s.steps());
             eprintln!("  t = {t:.4e} s ({:.0} %), {steps} steps", 100.0 * t / t_end);
@@ -100,6 +125,10 @@ fn run(args: RunArgs) -> Result<bool> {
         }
     }
     output::write_all(&out, &case, &sim, &summary)?;
+    if let Some(r) = recorder {
+        r.finish()?;
+        plots::write_all(&plots_dir, &sim, &summary)?;
+    }
     if !quiet {
         eprintln!(
             "{}: {} after {} steps, t = {:.4e} s, {:.2} s wall, {:.3e} particle-steps/s; wrote {}",

@@ -1,0 +1,173 @@
+//! The still pictures of `sph run --plots`, written into `OUT/plots/` after the run:
+//! - `profiles.png` (channel flows): u(y) of the run at each reference time, markers, against
+//!   the analytic series, lines (the paper's Figs. 9 and 12);
+//! - `errors.png` (channel flows): l2_rel against simulated time, log y axis;
+//! - `dam_break.png` (dam break): front Z against T and height η against τ, the run against
+//!   Martin & Moyce's experiment (Fig. 15);
+//! - `particles_speed.png`, `particles_pressure.png`: the final state, fluid coloured by speed
+//!   and by pressure, walls grey (Figs. 10, 13, 16; 3D cases projected on x–y).
+
+use std::path::Path;
+
+use anyhow::Result;
+use plotters::prelude::*;
+use sph_core::analytic::ChannelFlow;
+use sph_core::dam_break::{Series, martin_moyce_front, martin_moyce_height};
+use sph_core::{AnySimulation, Summary};
+
+use crate::chart::{self, Axes, Curve, Mark};
+use crate::scatter::{Frame, Quantity};
+
+/// Largest plot inside a particle picture (pixels).
+const MAX_PLOT: (u32, u32) = (900, 650);
+
+/// Writes the pictures that apply to the run into `dir` (which must exist).
+pub fn write_all(dir: &Path, sim: &AnySimulation, summary: &Summary) -> Result<()> {
+    if !sim.profiles().is_empty() {
+        profiles(&dir.join("profiles.png"), sim, &summary.case)?;
+    }
+    if !summary.errors.is_empty() {
+        errors(&dir.join("errors.png"), summary)?;
+    }
+    if !sim.probe_samples().is_empty() {
+        dam_break(&dir.join("dam_break.png"), sim, &summary.case)?;
+    }
+    let fields = sim.fields();
+    let frame = Frame::around(&fields, summary.spacing, MAX_PLOT);
+    for (quantity, name) in [
+        (Quantity::Speed, "particles_speed.png"),
+        (Quantity::Pressure, "particles_pressure.png"),
+    ] {
+        let path = dir.join(name);
+        let area = BitMapBackend::new(&path, frame.size).into_drawing_area();
+        let title = format!("{}: {} at t = {:.4} s", summary.case, quantity.label(), summary.time);
+        frame.draw(&area, &fields, quantity, &quantity.range(&fields), &title)?;
+        area.present()?;
+    }
+    Ok(())
+}
+
+/// Legend-only entries saying what markers and lines stand for.
+fn key(dots: &str, line: &str) -> [Curve; 2] {
+    let entry = |label: &str, mark| Curve {
+        label: Some(label.into()),
+        points: Vec::new(),
+        mark,
+        color: BLACK.to_rgba(),
+    };
+    [entry(dots, Mark::Dots), entry(line, Mark::Line)]
+}
+
+fn profiles(path: &Path, sim: &AnySimulation, case: &str) -> Result<()> {
+    let mut curves: Vec<Curve> = key("SPH", "series").into();
+    for (k, p) in sim.profiles().iter().enumerate() {
+        curves.push(Curve {
+            label: None,
+            points: p.rows.iter().map(|r| (r.u_sph, r.y)).collect(),
+            mark: Mark::Dots,
+            color: chart::colour(k),
+        });
+        curves.push(Curve {
+            label: Some(format!("t = {} s", p.time)),
+            points: series_profile(sim, p),
+            mark: Mark::Line,
+            color: chart::colour(k),
+        });
+    }
+    let axes = Axes {
+        title: format!("{case}: velocity profiles, SPH against the series"),
+        x_desc: "u (m/s)".into(),
+        y_desc: "y (m)".into(),
+        x_log: false,
+        y_log: false,
+        legend: SeriesLabelPosition::LowerRight,
+    };
+    chart::write_png(path, &axes, &curves)
+}
+
+/// The series at time `p.time`, finely sampled across the channel (the profile's rows where
+/// the case has no series).
+fn series_profile(sim: &AnySimulation, p: &sph_core::report::Profile) -> Vec<(f64, f64)> {
+    match sim.reference() {
+        Some(flow) => {
+            let (ChannelFlow::Couette { width, .. } | ChannelFlow::Poiseuille { width, .. }) = flow;
+            (0..=200)
+                .map(|k| {
+                    let y = width * k as f64 / 200.0;
+                    (flow.velocity(y, p.time), y)
+                })
+                .collect()
+        }
+        None => p.rows.iter().map(|r| (r.u_exact, r.y)).collect(),
+    }
+}
+
+fn errors(path: &Path, summary: &Summary) -> Result<()> {
+    let curves = [Curve {
+        label: Some("l2_rel".into()),
+        points: summary.errors.iter().map(|e| (e.time, e.l2_rel)).collect(),
+        mark: Mark::LineDots,
+        color: chart::colour(0),
+    }];
+    let axes = Axes {
+        title: format!("{}: error against the series", summary.case),
+        x_desc: "simulated time t (s)".into(),
+        y_desc: "l2_rel of u".into(),
+        x_log: false,
+        y_log: true,
+        legend: SeriesLabelPosition::UpperRight,
+    };
+    chart::write_png(path, &axes, &curves)
+}
+
+/// Front and height side by side in one picture.
+fn dam_break(path: &Path, sim: &AnySimulation, case: &str) -> Result<()> {
+    let samples = sim.probe_samples();
+    let root = BitMapBackend::new(path, (1400, 600)).into_drawing_area();
+    let (left, right) = root.split_horizontally(700);
+    let panel = |area, title: &str, x: &str, y: &str, sph: Vec<(f64, f64)>, exp: Series, legend| {
+        let curves = [
+            Curve {
+                label: Some("Martin & Moyce (1952)".into()),
+                points: exp,
+                mark: Mark::Dots,
+                color: BLACK.to_rgba(),
+            },
+            Curve {
+                label: Some("SPH".into()),
+                points: sph,
+                mark: Mark::Line,
+                color: chart::colour(3),
+            },
+        ];
+        let axes = Axes {
+            title: format!("{case}: {title}"),
+            x_desc: x.into(),
+            y_desc: y.into(),
+            x_log: false,
+            y_log: false,
+            legend,
+        };
+        chart::draw(area, &axes, &curves)
+    };
+    panel(
+        &left,
+        "surge front",
+        "T = t √(2g/a)",
+        "Z = front / a",
+        samples.iter().map(|s| (s.big_t, s.z)).collect(),
+        martin_moyce_front(),
+        SeriesLabelPosition::UpperLeft,
+    )?;
+    panel(
+        &right,
+        "column height",
+        "τ = t √(g/a)",
+        "η = height / (2a)",
+        samples.iter().map(|s| (s.tau, s.eta)).collect(),
+        martin_moyce_height(),
+        SeriesLabelPosition::UpperRight,
+    )?;
+    root.present()?;
+    Ok(())
+}
