@@ -179,3 +179,16 @@ where
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spans_pad_linear_axes_and_round_log_axes_to_decades() {
+        assert_eq!(span([1.0, 3.0].into_iter(), false), Some(0.9..3.1));
+        assert_eq!(span([0.0, 2e-3, 0.05].into_iter(), true), Some(1e-3..0.1));
+        assert_eq!(span([f64::NAN].into_iter(), false), None);
+        assert_eq!(span([-1.0].into_iter(), true), None);
+    }
+}

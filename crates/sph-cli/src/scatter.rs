@@ -96,13 +96,17 @@ impl Frame {
         Self { x, y, side, size }
     }
 
-    /// Draws the particles of `f` coloured by `quantity` on `scale`, titled `title`, into
-    /// `area` (of [`Frame::size`]).
+    /// Draws the particles of `f` coloured by `quantity` on `scale`, titled `title` (said to
+    /// be a projection in 3D), into `area` (of [`Frame::size`]).
     pub fn draw(&self, area: &Area, f: &Fields, quantity: Quantity, scale: &Range<f64>, title: &str) -> Result<()> {
         let text = has_font();
         area.fill(&WHITE)?;
+        let title = match f.dimension {
+            3 => format!("{title} (x–y projection)"),
+            _ => title.to_string(),
+        };
         let area = if text {
-            area.titled(title, ("sans-serif", 20))?
+            area.titled(&title, ("sans-serif", 20))?
         } else {
             area.clone()
         };
@@ -187,4 +191,39 @@ fn colour_bar(area: &Area, label: &str, scale: &Range<f64>, text: bool) -> Resul
         )
     }))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_aspect_gives_both_axes_the_same_scale_and_keeps_the_box() {
+        let (x, y) = equal_aspect(&(0.0..2.0), &(1.0..2.0), 400, 400);
+        assert_eq!((x.clone(), y.clone()), (0.0..2.0, 0.5..2.5));
+        let (x, y) = equal_aspect(&(0.0..1.0), &(0.0..3.0), 300, 200);
+        assert!(((x.end - x.start) / 300.0 - (y.end - y.start) / 200.0).abs() < 1e-12);
+        assert!(x.start <= 0.0 && x.end >= 1.0 && y == (0.0..3.0));
+    }
+
+    #[test]
+    fn colour_range_leaves_out_outliers_and_starts_speed_at_zero() {
+        let n = 1000;
+        let f = Fields {
+            dimension: 2,
+            positions: vec![0.0; 2 * (n + 1)],
+            velocities: (0..=n)
+                .flat_map(|i| [if i == 0 { 100.0 } else { 1.0 + i as f64 / n as f64 }, 0.0])
+                .collect(),
+            density: vec![1.0; n + 1],
+            pressure: (0..=n).map(|i| if i == n { -1e6 } else { i as f64 }).collect(),
+            mass: vec![1.0; n + 1],
+            kind: (0..=n).map(|i| u8::from(i == 1)).collect(),
+        };
+        let speed = Quantity::Speed.range(&f);
+        assert_eq!(speed.start, 0.0);
+        assert!(speed.end > 1.99 && speed.end < 2.0, "{speed:?}");
+        let p = Quantity::Pressure.range(&f);
+        assert!(p.start > 0.0 && p.start < 10.0 && p.end > 990.0 && p.end < 1000.0, "{p:?}");
+    }
 }
