@@ -85,7 +85,8 @@ fn span(values: impl Iterator<Item = f64>, log: bool) -> Option<Range<f64>> {
         return None;
     }
     Some(if log {
-        10f64.powf(lo.log10().floor())..10f64.powf((hi.log10() + 1e-9).ceil())
+        // a hair beyond the decades, so that their labels are drawn
+        0.999 * 10f64.powf(lo.log10().floor())..1.001 * 10f64.powf((hi.log10() + 1e-9).ceil())
     } else {
         let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * lo.abs().max(1.0) };
         (lo - pad)..(hi + pad)
@@ -138,10 +139,10 @@ where
     if text {
         mesh.x_desc(&axes.x_desc).y_desc(&axes.y_desc);
         if axes.x_log {
-            mesh.x_label_formatter(&log_label);
+            mesh.x_labels(12).x_label_formatter(&log_label);
         }
         if axes.y_log {
-            mesh.y_label_formatter(&log_label);
+            mesh.y_labels(12).y_label_formatter(&log_label);
         }
     } else {
         mesh.x_labels(0).y_labels(0);
@@ -187,7 +188,7 @@ mod tests {
     #[test]
     fn spans_pad_linear_axes_and_round_log_axes_to_decades() {
         assert_eq!(span([1.0, 3.0].into_iter(), false), Some(0.9..3.1));
-        assert_eq!(span([0.0, 2e-3, 0.05].into_iter(), true), Some(1e-3..0.1));
+        assert_eq!(span([0.0, 2e-3, 0.05].into_iter(), true), Some(0.999e-3..0.1001));
         assert_eq!(span([f64::NAN].into_iter(), false), None);
         assert_eq!(span([-1.0].into_iter(), true), None);
     }

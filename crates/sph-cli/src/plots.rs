@@ -1,7 +1,8 @@
 //! The still pictures of `sph run --plots`, written into `OUT/plots/` after the run:
 //! - `profiles.png` (channel flows): u(y) of the run at each reference time, markers, against
 //!   the analytic series, lines (the paper's Figs. 9 and 12);
-//! - `errors.png` (channel flows): l2_rel against simulated time, log y axis;
+//! - `errors.png` (channel flows): l2_rel against simulated time, log y axis (where an
+//!   error is positive and finite);
 //! - `dam_break.png` (dam break): front Z against T and height η against τ, the run against
 //!   Martin & Moyce's experiment (Fig. 15);
 //! - `particles_speed.png`, `particles_pressure.png`: the final state, fluid coloured by speed
@@ -26,7 +27,7 @@ pub fn write_all(dir: &Path, sim: &AnySimulation, summary: &Summary) -> Result<(
     if !sim.profiles().is_empty() {
         profiles(&dir.join("profiles.png"), sim, &summary.case)?;
     }
-    if !summary.errors.is_empty() {
+    if summary.errors.iter().any(|e| e.l2_rel > 0.0 && e.l2_rel.is_finite()) {
         errors(&dir.join("errors.png"), summary)?;
     }
     if !sim.probe_samples().is_empty() {
