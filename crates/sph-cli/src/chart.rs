@@ -139,10 +139,10 @@ where
     if text {
         mesh.x_desc(&axes.x_desc).y_desc(&axes.y_desc);
         if axes.x_log {
-            mesh.x_labels(12).x_label_formatter(&log_label);
+            mesh.x_label_formatter(&log_label);
         }
         if axes.y_log {
-            mesh.y_labels(12).y_label_formatter(&log_label);
+            mesh.y_label_formatter(&log_label);
         }
     } else {
         mesh.x_labels(0).y_labels(0);

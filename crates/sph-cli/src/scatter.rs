@@ -1,4 +1,4 @@
-//! Particle pictures: each particle a square (Δx, or 0.8Δx where that is 5 pixels or more) at its x–y position, fluid coloured by a
+//! Particle pictures: each particle a square (0.8Δx where that is 5 pixels or more, else Δx) at its x–y position, fluid coloured by a
 //! quantity on a fixed scale (viridis, with a colour bar), walls grey, equal aspect ratio.
 //! 3D cases are drawn as their projection on the x–y plane (z dropped).
 
@@ -62,7 +62,8 @@ impl Quantity {
 pub struct Frame {
     x: Range<f64>,
     y: Range<f64>,
-    /// Side of a particle's square (m): Δx, less a gap where Δx spans 5 pixels or more.
+    /// Side of a particle's square (m): 0.8Δx where Δx spans 5 pixels or more, else Δx and a
+    /// pixel (no gaps from rounding).
     side: f64,
     pub size: (u32, u32),
 }
@@ -92,7 +93,11 @@ impl Frame {
         } else {
             (plot.0 + 2 * MARGIN + BAR, plot.1 + 2 * MARGIN)
         };
-        let side = if spacing * scale >= 5.0 { 0.8 * spacing } else { spacing };
+        let side = if spacing * scale >= 5.0 {
+            0.8 * spacing
+        } else {
+            spacing + 1.0 / scale
+        };
         Self { x, y, side, size }
     }
 
