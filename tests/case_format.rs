@@ -82,3 +82,87 @@ fn malformed_toml_is_a_parse_error_with_a_line() {
         other => panic!("{:?}", other.err()),
     }
 }
+
+fn dam_text() -> String {
+    std::fs::read_to_string(format!("{}/../../cases/dam_break.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+#[test]
+fn non_finite_values_are_refused_by_key() {
+    for (key, value) in [
+        ("time.t_end", "inf"),
+        ("fluid.viscosity", "inf"),
+        ("fluid.gamma", "nan"),
+        ("fluid.max_speed", "-inf"),
+        ("geometry.top_wall_velocity", "nan"),
+        ("particles.spacing", "inf"),
+        ("time.cfl", "nan"),
+        ("time.dt", "-1e-3"),
+    ] {
+        let e = err(&text(), &[(key, value)]);
+        assert!(
+            e.contains(key) && (e.contains("finite") || e.contains("positive")),
+            "{key}={value}: {e}"
+        );
+    }
+    let e = err(&text(), &[("forces.body", "[nan, 0.0]")]);
+    assert!(e.contains("forces.body") && e.contains("finite"), "{e}");
+}
+
+#[test]
+fn fluid_overlapping_the_walls_is_refused() {
+    // a column as wide as the tank, or higher than its walls
+    let e = err(&dam_text(), &[("geometry.tank_length", "0.05715")]);
+    assert!(e.contains("geometry.tank_length") && e.contains("longer than the column"), "{e}");
+    let e = err(&dam_text(), &[("geometry.tank_height", "0.1")]);
+    assert!(e.contains("geometry.tank_height") && e.contains("as high as the column"), "{e}");
+}
+
+#[test]
+fn a_domain_smaller_than_the_kernel_support_is_refused() {
+    // L = 2Δx, support 2.5 × 1.2 Δx = 3Δx
+    let e = err(&text(), &[("particles.spacing", "0.5")]);
+    assert!(e.contains("geometry.width = 1") && e.contains("kernel support"), "{e}");
+    let e = err(&text(), &[("geometry.length", "0.05")]);
+    assert!(e.contains("geometry.length") && e.contains("kernel support"), "{e}");
+    // spacing above the smoothing length
+    let e = err(&text(), &[("particles.smoothing_ratio", "0.9")]);
+    assert!(e.contains("particles.smoothing_ratio = 0.9") && e.contains("ratio ≥ 1"), "{e}");
+}
+
+#[test]
+fn a_case_without_fluid_is_refused() {
+    let e = err(&dam_text(), &[("geometry.column_width", "0.001")]);
+    assert!(e.contains("geometry.column_width = 0.001") && e.contains("no particle"), "{e}");
+    let e = err(&dam_text(), &[("geometry.column_height", "0.0")]);
+    assert!(e.contains("geometry.column_height = 0"), "{e}");
+    let e = err(&text(), &[("geometry.width", "0.0")]);
+    assert!(e.contains("geometry.width = 0"), "{e}");
+}
+
+#[test]
+fn a_case_too_large_for_memory_is_refused_before_it_is_built() {
+    let start = std::time::Instant::now();
+    let e = err(&dam_text(), &[("particles.spacing", "1e-6")]);
+    assert!(e.contains("particles.spacing") && e.contains("memory"), "{e}");
+    let e = err(
+        &text(),
+        &[("dimension", "3"), ("particles.spacing", "1e-4"), ("geometry.length", "1.0")],
+    );
+    assert!(e.contains("particles.spacing") && e.contains("memory"), "{e}");
+    assert!(start.elapsed().as_secs_f64() < 1.0, "refused only after {:?}", start.elapsed());
+}
+
+#[test]
+fn wrong_types_missing_tables_and_duplicate_keys_name_the_line() {
+    let e = err(&text().replace("t_end = 75.0", "t_end = true"), &[]);
+    assert!(e.contains("line") && e.contains("t_end") && e.contains("boolean"), "{e}");
+    let e = err(&text().replace("[time]", "[times]"), &[]);
+    assert!(e.contains("times"), "{e}");
+    let e = err(&text().replace("density = 1000.0", "density = 1000.0\ndensity = 2.0"), &[]);
+    assert!(e.contains("line") && e.contains("density"), "{e}");
+    let e = err(&text(), &[("particles.spacing", "true")]);
+    assert!(e.contains("particles.spacing") && e.contains("boolean"), "{e}");
+    let e = err("name = \"x\"\n", &[]);
+    assert!(e.contains("missing field"), "{e}");
+}

@@ -110,3 +110,73 @@ fn bad_input_fails_naming_file_and_key() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("KEY=VALUE"));
 }
+
+/// Runs `sph run` on `case` (a path, or TOML text written to a file) and returns its stderr,
+/// checking that it failed with exit code 1 and wrote no summary.
+fn refused(name: &str, case: Result<&str, &str>, extra: &[&str]) -> String {
+    let out = tmp(name);
+    let path = match case {
+        Ok(path) => PathBuf::from(path),
+        Err(text) => {
+            std::fs::create_dir_all(&out).unwrap();
+            let p = out.join("case.toml");
+            std::fs::write(&p, text).unwrap();
+            p
+        }
+    };
+    let run = sph()
+        .arg("run")
+        .arg(&path)
+        .args(["--quiet", "--max-steps", "1", "--out"])
+        .arg(out.join("run"))
+        .args(extra)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1), "{name}: {run:?}");
+    assert!(!out.join("run/summary.json").exists(), "{name}: the run started");
+    let err = String::from_utf8_lossy(&run.stderr).into_owned();
+    assert!(err.contains(&path.display().to_string()), "{name}: {err}");
+    err
+}
+
+#[test]
+fn bad_case_files_are_refused_naming_file_line_and_key() {
+    let couette = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/couette.toml")).unwrap();
+    let e = refused("malformed", Err("[fluid\ndensity = 1000.0\n"), &[]);
+    assert!(e.contains("line 1"), "{e}");
+    let e = refused("unknown", Err(&couette.replace("[walls]", "[walls]\ncolour = 2")), &[]);
+    assert!(e.contains("line") && e.contains("colour"), "{e}");
+    let e = refused("type", Err(&couette.replace("t_end = 75.0", "t_end = \"long\"")), &[]);
+    assert!(e.contains("line") && e.contains("t_end"), "{e}");
+    let e = refused("missing", Err(&couette.replace("[walls]", "[wall]")), &[]);
+    assert!(e.contains("wall"), "{e}");
+    let e = refused("negative", Ok("cases/couette.toml"), &["--set", "fluid.density=-1000"]);
+    assert!(e.contains("fluid.density = -1000") && e.contains("positive"), "{e}");
+    let e = refused("nan", Ok("cases/couette.toml"), &["--set", "time.t_end=nan"]);
+    assert!(e.contains("time.t_end = NaN"), "{e}");
+    let e = refused("unknown-set", Ok("cases/couette.toml"), &["--set", "fluid.colour=2"]);
+    assert!(e.contains("fluid.colour") && e.contains("unknown field"), "{e}");
+    let e = refused("huge", Ok("cases/dam_break.toml"), &["--set", "particles.spacing=1e-6"]);
+    assert!(e.contains("particles.spacing") && e.contains("memory"), "{e}");
+    let e = refused("overlap", Ok("cases/dam_break.toml"), &["--set", "geometry.tank_length=0.05"]);
+    assert!(e.contains("geometry.tank_length") && e.contains("longer than the column"), "{e}");
+}
+
+#[test]
+fn an_output_folder_that_cannot_be_made_is_refused_before_the_run() {
+    let dir = tmp("not-a-folder");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("file");
+    std::fs::write(&file, "").unwrap();
+    let out = sph()
+        .args(["run", "cases/couette.toml", "--quiet", "--out"])
+        .arg(file.join("sub"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&file.join("sub").display().to_string()) && err.contains("output folder"),
+        "{err}"
+    );
+}

@@ -34,7 +34,14 @@ pub fn lattice<const D: usize>(origin: Vector<D>, counts: [usize; D], dx: f64) -
 /// A whole number of spacings in `value`, or an error naming `key`.
 fn whole(key: &str, value: f64, dx: f64) -> Result<usize> {
     let n = (value / dx).round();
-    if n < 1.0 || (n * dx - value).abs() > 1e-6 * value {
+    if value < (1.0 - 1e-6) * dx {
+        return Err(Error::invalid(
+            key,
+            value,
+            format!("holds no particle: less than one particle spacing ({dx})"),
+        ));
+    }
+    if (n * dx - value).abs() > 1e-6 * value {
         return Err(Error::invalid(
             key,
             value,
@@ -93,6 +100,13 @@ impl<const D: usize> Layout<D> {
                     }
                     Ok(n)
                 };
+                if width < radius {
+                    return Err(Error::invalid(
+                        "geometry.width",
+                        width,
+                        format!("the channel must be at least as wide as the kernel support 2.5h = {radius:.4e} m"),
+                    ));
+                }
                 let mut counts = [periodic_count("geometry.length", length)?; D];
                 counts[1] = whole("geometry.width", width, dx)?;
                 if D == 3 {
