@@ -251,7 +251,7 @@ fn write_json(path: &Path, case: &Path, rows: &[Row], orders: &[Order]) -> Resul
 }
 
 /// Registers a system sans-serif font for the plot's text, if one is found.
-fn register_font() -> bool {
+pub fn register_font() -> bool {
     const FONTS: [&str; 3] = [
         "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
         "/usr/share/fonts/TTF/DejaVuSans.ttf",

@@ -2,6 +2,7 @@
 
 mod convergence;
 mod output;
+mod stability;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -24,6 +25,8 @@ enum Command {
     Run(RunArgs),
     /// Run a case at several resolutions: errors against wall time, observed order, plot.
     Convergence(convergence::Args),
+    /// Bisect the largest stable time.cfl per integrator and wall treatment.
+    Stability(stability::Args),
 }
 
 #[derive(clap::Args)]
@@ -122,13 +125,14 @@ fn run(args: RunArgs) -> Result<bool> {
 fn main() -> ExitCode {
     // `sph CASE.toml ...` is `sph run CASE.toml ...`
     let mut argv: Vec<String> = std::env::args().collect();
-    if argv.len() > 1 && !argv[1].starts_with('-') && !["run", "convergence", "help"].contains(&argv[1].as_str()) {
+    if argv.len() > 1 && !argv[1].starts_with('-') && !["run", "convergence", "stability", "help"].contains(&argv[1].as_str()) {
         argv.insert(1, "run".into());
     }
     let cli = Cli::parse_from(argv);
     let result = match cli.command {
         Command::Run(args) => run(args),
         Command::Convergence(args) => convergence::run(args),
+        Command::Stability(args) => stability::run(args),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -6,7 +6,8 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use sph_core::{AnySimulation, Case, Summary};
 
-fn write(path: &Path, text: &str) -> Result<()> {
+/// Writes `text` to `path`; the error names the path.
+pub fn write(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
 }
 

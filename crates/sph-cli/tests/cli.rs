@@ -180,3 +180,67 @@ fn an_output_folder_that_cannot_be_made_is_refused_before_the_run() {
         "{err}"
     );
 }
+
+#[test]
+fn stability_brackets_the_largest_stable_cfl_per_integrator_and_walls() {
+    let out = tmp("stability");
+    let coarse = ["--set", "particles.spacing=0.1"];
+    let steps = "300";
+    let status = sph()
+        .args([
+            "stability",
+            "cases/poiseuille.toml",
+            "--quiet",
+            "--steps",
+            steps,
+            "--tolerance",
+            "0.1",
+        ])
+        .args(coarse)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("stability.json")).unwrap()).unwrap();
+    let rows = doc["rows"].as_array().unwrap();
+    let csv = std::fs::read_to_string(out.join("stability.csv")).unwrap();
+    assert_eq!(csv.lines().count(), rows.len() + 1);
+    assert!(out.join("stability.png").metadata().unwrap().len() > 0);
+    let mut combos: Vec<String> = rows.iter().map(|r| format!("{}/{}", r["integrator"], r["walls"])).collect();
+    combos.dedup();
+    assert_eq!(combos.len(), 6, "{combos:?}");
+    // one run of `sph run` at the given factor for the row's integrator and walls: exit code
+    let run_at = |row: &serde_json::Value, cfl: f64| {
+        let mut c = sph();
+        c.args(["run", "cases/poiseuille.toml", "--quiet", "--max-steps", steps])
+            .args(coarse)
+            .arg("--set")
+            .arg(format!("time.integrator={}", row["integrator"].as_str().unwrap()))
+            .arg("--set")
+            .arg(format!("time.cfl={cfl}"))
+            .arg("--out")
+            .arg(out.join("check"));
+        if row["walls"] != "fixed_particles" {
+            c.arg("--set").arg(format!("walls={{ model = {} }}", row["walls"]));
+        }
+        c.stderr(std::process::Stdio::null()).status().unwrap().code()
+    };
+    let mut bracketed = 0;
+    for row in rows {
+        assert_eq!(row["limited_by"], "acoustic", "{row}");
+        let stable = row["cfl_stable"].as_f64().unwrap();
+        assert!(stable > 0.0 && stable <= 16.0);
+        assert!((row["coefficient_stable"].as_f64().unwrap() - 0.25 * stable).abs() < 1e-12);
+        assert_eq!(run_at(row, stable), Some(0), "{row}");
+        match row["cfl_unstable"].as_f64() {
+            Some(unstable) => {
+                assert!(unstable > stable && unstable - stable <= 0.1, "{row}");
+                assert_eq!(run_at(row, unstable), Some(2), "{row}");
+                bracketed += 1;
+            }
+            None => assert_eq!(stable, 16.0, "{row}"),
+        }
+    }
+    assert!(bracketed > 0, "no factor up to 16 went unstable: {rows:?}");
+}
