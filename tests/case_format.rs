@@ -105,6 +105,9 @@ fn non_finite_values_are_refused_by_key() {
             "{key}={value}: {e}"
         );
     }
+    // tiny and huge values are shown in scientific notation
+    let e = err(&text(), &[("fluid.viscosity", "-1e-300")]);
+    assert!(e.contains("fluid.viscosity = -1e-300:"), "{e}");
     let e = err(&text(), &[("forces.body", "[nan, 0.0]")]);
     assert!(e.contains("forces.body") && e.contains("finite"), "{e}");
 }

@@ -374,12 +374,22 @@ pub struct Averaging {
     pub t_start: f64,
 }
 
+/// A number as an error message shows it: plain, or in scientific notation when very large or
+/// very small (1e-300 is not three hundred zeros).
+pub fn show(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Checks that `value` is finite and positive.
 pub fn positive(key: &str, value: f64) -> Result<f64> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(Error::invalid(key, value, "must be a finite positive number"))
+        Err(Error::invalid(key, show(value), "must be a finite positive number"))
     }
 }
 
@@ -388,7 +398,7 @@ pub fn non_negative(key: &str, value: f64) -> Result<f64> {
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {
-        Err(Error::invalid(key, value, "must be a finite number ≥ 0"))
+        Err(Error::invalid(key, show(value), "must be a finite number ≥ 0"))
     }
 }
 
