@@ -169,3 +169,19 @@ fn wrong_types_missing_tables_and_duplicate_keys_name_the_line() {
     let e = err("name = \"x\"\n", &[]);
     assert!(e.contains("missing field"), "{e}");
 }
+
+#[test]
+fn values_out_of_range_in_the_file_name_their_line() {
+    let t = text();
+    let line = |needle: &str| 1 + t.lines().position(|l| l.starts_with(needle)).unwrap();
+    let e = err(&t.replace("density = 1000.0", "density = -1.0"), &[]);
+    assert!(e.starts_with(&format!("line {}: fluid.density = -1:", line("density"))), "{e}");
+    let e = err(&t.replace("t_end = 75.0", "t_end = inf"), &[]);
+    assert!(e.starts_with(&format!("line {}: time.t_end = inf", line("t_end"))), "{e}");
+    // an overridden key's line in the file is not where the value came from
+    let e = err(&t, &[("fluid.density", "-1.0")]);
+    assert!(e.starts_with("fluid.density = -1:"), "{e}");
+    // a key the file leaves at its default has no line
+    let e = err(&t, &[("time.cfl", "0")]);
+    assert!(e.starts_with("time.cfl = 0:"), "{e}");
+}

@@ -408,8 +408,9 @@ impl Case {
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Parse(e.to_string()))?;
         // the file alone first, so that its errors point at its lines
         let case: Case = toml::from_str(text).map_err(|e| Error::Parse(e.to_string()))?;
+        let overridden: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
         if overrides.is_empty() {
-            case.validate()?;
+            case.validate().map_err(|e| e.located(text, &overridden))?;
             return Ok(case);
         }
         for (key, value) in overrides {
@@ -422,7 +423,7 @@ impl Case {
                 message: e.to_string().trim().to_string(),
             }
         })?;
-        case.validate()?;
+        case.validate().map_err(|e| e.located(text, &overridden))?;
         Ok(case)
     }
 
@@ -616,6 +617,32 @@ impl Case {
         }
         Ok(())
     }
+}
+
+/// The 1-based line of `text` that sets the dotted `key`: its `name = …` line under its
+/// `[table]` header (or the line of an inline table holding it), or the header of a table key.
+pub fn line_of(text: &str, key: &str) -> Option<usize> {
+    let mut table = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        let full = if let Some(header) = line.strip_prefix('[').and_then(|l| l.split(']').next()) {
+            table = header.trim().to_string();
+            table.clone()
+        } else if let Some((name, _)) = line.split_once('=').filter(|_| !line.starts_with('#')) {
+            let name = name.trim().trim_matches('"');
+            if table.is_empty() {
+                name.to_string()
+            } else {
+                format!("{table}.{name}")
+            }
+        } else {
+            continue;
+        };
+        if key == full || key.starts_with(&format!("{full}.")) && !line.starts_with('[') {
+            return Some(i + 1);
+        }
+    }
+    None
 }
 
 /// Sets `key` (dotted path) in `table` to `value`, parsed as a TOML value; a value that is not

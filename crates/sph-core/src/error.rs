@@ -11,9 +11,15 @@ pub enum Error {
     /// A `--set` override (or Python `overrides` entry) is malformed or does not fit.
     #[error("override {key}: {message}")]
     Override { key: String, message: String },
-    /// A value is out of range or inconsistent with others.
-    #[error("{key} = {value}: {message}")]
-    Invalid { key: String, value: String, message: String },
+    /// A value is out of range or inconsistent with others; `line` is where the case file
+    /// sets it, when known.
+    #[error("{}{key} = {value}: {message}", .line.map_or(String::new(), |l| format!("line {l}: ")))]
+    Invalid {
+        key: String,
+        value: String,
+        message: String,
+        line: Option<usize>,
+    },
     /// Reading a file failed.
     #[error("{path}: {source}")]
     Io {
@@ -30,6 +36,27 @@ impl Error {
             key: key.to_string(),
             value: value.to_string(),
             message: message.into(),
+            line: None,
+        }
+    }
+
+    /// The error with the line of `text` that sets its key, if it is an [`Error::Invalid`]
+    /// whose key none of `overridden` (dotted keys) touches.
+    pub fn located(self, text: &str, overridden: &[&str]) -> Self {
+        match self {
+            Self::Invalid {
+                key,
+                value,
+                message,
+                line: None,
+            } => {
+                let touches = |o: &&str| key == *o || key.starts_with(&format!("{o}.")) || o.starts_with(&format!("{key}."));
+                let line = (!overridden.iter().any(touches))
+                    .then(|| crate::config::line_of(text, &key))
+                    .flatten();
+                Self::Invalid { key, value, message, line }
+            }
+            other => other,
         }
     }
 }
