@@ -145,13 +145,16 @@ fn write_json(path: &Path, args: &Args, rows: &[Row]) -> Result<()> {
 fn plot(path: &Path, rows: &[Row], max_cfl: f64) -> Result<()> {
     use plotters::prelude::*;
     let text = register_font();
-    let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
+    let root = BitMapBackend::new(path, (900, 500)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut builder = ChartBuilder::on(&root);
     builder.margin(20);
     if text {
         builder
-            .caption("largest stable time.cfl", ("sans-serif", 22))
+            .caption(
+                "largest stable time.cfl (p-c: predictor-corrector; dashed: the limits)",
+                ("sans-serif", 20),
+            )
             .x_label_area_size(60)
             .y_label_area_size(60);
     }
@@ -162,7 +165,10 @@ fn plot(path: &Path, rows: &[Row], max_cfl: f64) -> Result<()> {
     let label = |x: &f64| {
         let i = x.round();
         match rows.get(i as usize) {
-            Some(r) if (x - i).abs() < 1e-9 && i >= 0.0 => format!("{} / {}", r.integrator, r.walls),
+            Some(r) if (x - i).abs() < 1e-9 && i >= 0.0 => {
+                let integrator = if r.integrator == "rk4" { "rk4" } else { "p-c" };
+                format!("{integrator} / {}", r.walls.replace("fixed_particles", "fixed"))
+            }
             _ => String::new(),
         }
     };
