@@ -96,6 +96,7 @@ fn trial(case: &Path, set: &[String], steps: u64) -> Result<Summary> {
     Ok(sim.summary())
 }
 
+/// Builds the case with `set`; errors name the file.
 fn build(case: &Path, set: &[String]) -> Result<AnySimulation> {
     AnySimulation::new(&load_case(case, set)?, &stem(case)).map_err(|e| anyhow::anyhow!("{}: {e}", case.display()))
 }
@@ -195,14 +196,18 @@ fn plot(path: &Path, rows: &[Row], max_cfl: f64) -> Result<()> {
 /// Runs the study; false if no factor was stable for some row.
 pub fn run(args: Args) -> Result<bool> {
     if !(args.tolerance > 0.0 && args.max_cfl > args.tolerance && args.steps > 0) {
-        bail!("--tolerance must be > 0, --max-cfl above it and --steps > 0");
+        bail!(
+            "--tolerance {} must be > 0, --max-cfl {} above it and --steps {} > 0",
+            args.tolerance,
+            args.max_cfl,
+            args.steps
+        );
     }
     let base = load_case(&args.case, &args.set)?;
-    if base.time.dt.is_some() {
+    if let Some(dt) = base.time.dt {
         bail!(
-            "{}: time.dt = {:?} fixes the step; the study varies time.cfl of the adaptive step: leave time.dt out",
-            args.case.display(),
-            base.time.dt
+            "{}: time.dt = {dt} fixes the step; the study varies time.cfl of the adaptive step: leave time.dt out",
+            args.case.display()
         );
     }
     let own = build(&args.case, &args.set)?.summary().walls;

@@ -244,3 +244,18 @@ fn stability_brackets_the_largest_stable_cfl_per_integrator_and_walls() {
     }
     assert!(bracketed > 0, "no factor up to 16 went unstable: {rows:?}");
 }
+
+#[test]
+fn stability_refuses_a_fixed_step() {
+    let out = sph()
+        .args(["stability", "cases/stability/poiseuille_unstable.toml", "--quiet", "--out"])
+        .arg(tmp("stability-fixed"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("cases/stability/poiseuille_unstable.toml") && err.contains("time.dt = 0.05"),
+        "{err}"
+    );
+}
