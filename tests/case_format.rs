@@ -178,6 +178,17 @@ fn values_out_of_range_in_the_file_name_their_line() {
     assert!(e.starts_with(&format!("line {}: fluid.density = -1:", line("density"))), "{e}");
     let e = err(&t.replace("t_end = 75.0", "t_end = inf"), &[]);
     assert!(e.starts_with(&format!("line {}: time.t_end = inf", line("t_end"))), "{e}");
+    // a key inside an inline table: the table's line
+    let rest: Vec<&str> = t
+        .lines()
+        .filter(|l| !l.starts_with("[walls]") && !l.starts_with("model ="))
+        .collect();
+    let inline = format!(
+        "# walls inline\nwalls = {{ model = \"lennard_jones\", strength = -1.0 }}\n{}",
+        rest.join("\n")
+    );
+    let e = err(&inline, &[]);
+    assert!(e.starts_with("line 2: walls.strength = -1:"), "{e}");
     // an overridden key's line in the file is not where the value came from
     let e = err(&t, &[("fluid.density", "-1.0")]);
     assert!(e.starts_with("fluid.density = -1:"), "{e}");
