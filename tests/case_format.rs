@@ -178,6 +178,14 @@ fn values_out_of_range_in_the_file_name_their_line() {
     assert!(e.starts_with(&format!("line {}: fluid.density = -1:", line("density"))), "{e}");
     let e = err(&t.replace("t_end = 75.0", "t_end = inf"), &[]);
     assert!(e.starts_with(&format!("line {}: time.t_end = inf", line("t_end"))), "{e}");
+    // errors found building the scene too
+    let e = err(&t.replace("spacing = 0.02", "spacing = 0.03"), &[]);
+    assert!(
+        e.starts_with(&format!("line {}: particles.spacing = 0.03:", line("spacing"))),
+        "{e}"
+    );
+    let e = err(&t.replace("t_end = 75.0", "t_end = 75.0\ndt = 0.01"), &[]);
+    assert!(e.starts_with(&format!("line {}: time.dt = 0.01:", line("t_end") + 1)), "{e}");
     // a key inside an inline table: the table's line
     let rest: Vec<&str> = t
         .lines()

@@ -150,6 +150,9 @@ fn bad_case_files_are_refused_naming_file_line_and_key() {
     assert!(e.contains("line") && e.contains("t_end"), "{e}");
     let e = refused("missing", Err(&couette.replace("[walls]", "[wall]")), &[]);
     assert!(e.contains("wall"), "{e}");
+    let line = 1 + couette.lines().position(|l| l.starts_with("density =")).unwrap();
+    let e = refused("value", Err(&couette.replacen("density = 1000.0", "density = -5.0", 1)), &[]);
+    assert!(e.contains(&format!("line {line}: fluid.density = -5: must be")), "{e}");
     let e = refused("negative", Ok("cases/couette.toml"), &["--set", "fluid.density=-1000"]);
     assert!(e.contains("fluid.density = -1000") && e.contains("positive"), "{e}");
     let e = refused("nan", Ok("cases/couette.toml"), &["--set", "time.t_end=nan"]);

@@ -33,6 +33,17 @@ pub struct Case {
     pub stabilisation: Stabilisation,
     #[serde(default)]
     pub monitors: MonitorBounds,
+    /// The text the case was read from, so that errors found later (building the scene) name
+    /// the line; not part of the format.
+    #[serde(skip)]
+    pub origin: Option<Origin>,
+}
+
+/// Where a case came from: its text and the dotted keys that overrides set.
+#[derive(Clone, Debug, Default)]
+pub struct Origin {
+    pub text: std::sync::Arc<str>,
+    pub overridden: Vec<String>,
 }
 
 /// `[monitors]`: the bounds the state is held to after each step (see [`crate::monitors`]);
@@ -407,24 +418,37 @@ impl Case {
     pub fn from_toml(text: &str, overrides: &[(String, String)]) -> Result<Self> {
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Parse(e.to_string()))?;
         // the file alone first, so that its errors point at its lines
-        let case: Case = toml::from_str(text).map_err(|e| Error::Parse(e.to_string()))?;
-        let overridden: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
+        let mut case: Case = toml::from_str(text).map_err(|e| Error::Parse(e.to_string()))?;
+        let origin = Origin {
+            text: text.into(),
+            overridden: overrides.iter().map(|(k, _)| k.clone()).collect(),
+        };
         if overrides.is_empty() {
-            case.validate().map_err(|e| e.located(text, &overridden))?;
+            case.origin = Some(origin);
+            case.validate().map_err(|e| case.locate(e))?;
             return Ok(case);
         }
         for (key, value) in overrides {
             set_dotted(&mut table, key, value)?;
         }
-        let case: Case = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
+        let mut case: Case = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
             let keys: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
             Error::Override {
                 key: keys.join(", "),
                 message: e.to_string().trim().to_string(),
             }
         })?;
-        case.validate().map_err(|e| e.located(text, &overridden))?;
+        case.origin = Some(origin);
+        case.validate().map_err(|e| case.locate(e))?;
         Ok(case)
+    }
+
+    /// `e` with the line of the case's text that sets its key (see [`Error::located`]).
+    pub fn locate(&self, e: Error) -> Error {
+        match &self.origin {
+            Some(o) => e.located(&o.text, &o.overridden.iter().map(String::as_str).collect::<Vec<_>>()),
+            None => e,
+        }
     }
 
     /// Range and consistency checks that the types cannot express.

@@ -83,12 +83,13 @@ pub struct Fields {
 }
 
 impl AnySimulation {
-    /// Builds the case's scene.
+    /// Builds the case's scene; an error names the line of the case text that sets its key.
     pub fn new(case: &Case, default_name: &str) -> Result<Self> {
-        Ok(match case.dimension {
-            2 => Self::Two(scene::build::<2>(case, default_name)?),
-            _ => Self::Three(scene::build::<3>(case, default_name)?),
-        })
+        let built = match case.dimension {
+            2 => scene::build::<2>(case, default_name).map(Self::Two),
+            _ => scene::build::<3>(case, default_name).map(Self::Three),
+        };
+        built.map_err(|e| case.locate(e))
     }
 
     /// See [`Simulation::run`]; `keep_going` sees the state after each step.
