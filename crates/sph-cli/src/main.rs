@@ -11,6 +11,7 @@ mod progress;
 mod recording;
 mod scatter;
 mod snapshots;
+mod stability;
 #[cfg(feature = "hdf5")]
 mod xdmf;
 
@@ -35,6 +36,8 @@ enum Command {
     Run(RunArgs),
     /// Run a case at several resolutions: errors against wall time, observed order, plot.
     Convergence(convergence::Args),
+    /// Bisect the largest stable time.cfl per integrator and wall treatment.
+    Stability(stability::Args),
 }
 
 #[derive(clap::Args)]
@@ -158,16 +161,22 @@ fn run(args: RunArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// A study's exit status: 2 where some run did not end well.
+fn study_exit(ok: bool) -> ExitCode {
+    ExitCode::from(if ok { 0 } else { 2 })
+}
+
 fn main() -> ExitCode {
     // `sph CASE.toml ...` is `sph run CASE.toml ...`
     let mut argv: Vec<String> = std::env::args().collect();
-    if argv.len() > 1 && !argv[1].starts_with('-') && !["run", "convergence", "help"].contains(&argv[1].as_str()) {
+    if argv.len() > 1 && !argv[1].starts_with('-') && !["run", "convergence", "stability", "help"].contains(&argv[1].as_str()) {
         argv.insert(1, "run".into());
     }
     let cli = Cli::parse_from(argv);
     let result = match cli.command {
         Command::Run(args) => run(args),
-        Command::Convergence(args) => convergence::run(args).map(|ok| ExitCode::from(if ok { 0 } else { 2 })),
+        Command::Convergence(args) => convergence::run(args).map(study_exit),
+        Command::Stability(args) => stability::run(args).map(study_exit),
     };
     match result {
         Ok(code) => code,

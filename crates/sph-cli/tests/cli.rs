@@ -2,6 +2,8 @@
 
 mod common;
 
+use std::path::PathBuf;
+
 use common::{sph, tmp};
 
 #[test]
@@ -98,6 +100,158 @@ fn bad_input_fails_naming_file_and_key() {
     let out = sph().args(["run", "cases/couette.toml", "--set", "nonsense"]).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("KEY=VALUE"));
+}
+
+/// Runs `sph run` on `case` (a path, or TOML text written to a file) and returns its stderr,
+/// checking that it failed with exit code 1 and wrote no summary.
+fn refused(name: &str, case: Result<&str, &str>, extra: &[&str]) -> String {
+    let out = tmp(name);
+    let path = match case {
+        Ok(path) => PathBuf::from(path),
+        Err(text) => {
+            std::fs::create_dir_all(&out).unwrap();
+            let p = out.join("case.toml");
+            std::fs::write(&p, text).unwrap();
+            p
+        }
+    };
+    let run = sph()
+        .arg("run")
+        .arg(&path)
+        .args(["--quiet", "--max-steps", "1", "--out"])
+        .arg(out.join("run"))
+        .args(extra)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1), "{name}: {run:?}");
+    assert!(!out.join("run/summary.json").exists(), "{name}: the run started");
+    let err = String::from_utf8_lossy(&run.stderr).into_owned();
+    assert!(err.contains(&path.display().to_string()), "{name}: {err}");
+    err
+}
+
+#[test]
+fn bad_case_files_are_refused_naming_file_line_and_key() {
+    let couette = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/couette.toml")).unwrap();
+    let e = refused("malformed", Err("[fluid\ndensity = 1000.0\n"), &[]);
+    assert!(e.contains("line 1"), "{e}");
+    let e = refused("unknown", Err(&couette.replace("[walls]", "[walls]\ncolour = 2")), &[]);
+    assert!(e.contains("line") && e.contains("colour"), "{e}");
+    let e = refused("type", Err(&couette.replace("t_end = 75.0", "t_end = \"long\"")), &[]);
+    assert!(e.contains("line") && e.contains("t_end"), "{e}");
+    let e = refused("missing", Err(&couette.replace("[walls]", "[wall]")), &[]);
+    assert!(e.contains("wall"), "{e}");
+    let line = 1 + couette.lines().position(|l| l.starts_with("density =")).unwrap();
+    let e = refused("value", Err(&couette.replacen("density = 1000.0", "density = -5.0", 1)), &[]);
+    assert!(e.contains(&format!("line {line}: fluid.density = -5: must be")), "{e}");
+    let e = refused("negative", Ok("cases/couette.toml"), &["--set", "fluid.density=-1000"]);
+    assert!(e.contains("fluid.density = -1000") && e.contains("positive"), "{e}");
+    let e = refused("nan", Ok("cases/couette.toml"), &["--set", "time.t_end=nan"]);
+    assert!(e.contains("time.t_end = NaN"), "{e}");
+    let e = refused("unknown-set", Ok("cases/couette.toml"), &["--set", "fluid.colour=2"]);
+    assert!(e.contains("fluid.colour") && e.contains("unknown field"), "{e}");
+    let e = refused("huge", Ok("cases/dam_break.toml"), &["--set", "particles.spacing=1e-6"]);
+    assert!(e.contains("particles.spacing") && e.contains("memory"), "{e}");
+    let e = refused("overlap", Ok("cases/dam_break.toml"), &["--set", "geometry.tank_length=0.05"]);
+    assert!(e.contains("geometry.tank_length") && e.contains("longer than the column"), "{e}");
+}
+
+#[test]
+fn an_output_folder_that_cannot_be_made_is_refused_before_the_run() {
+    let dir = tmp("not-a-folder");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("file");
+    std::fs::write(&file, "").unwrap();
+    let out = sph()
+        .args(["run", "cases/couette.toml", "--quiet", "--out"])
+        .arg(file.join("sub"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&file.join("sub").display().to_string()) && err.contains("output folder"),
+        "{err}"
+    );
+}
+
+#[test]
+fn stability_brackets_the_largest_stable_cfl_per_integrator_and_walls() {
+    let out = tmp("stability");
+    let coarse = ["--set", "particles.spacing=0.1"];
+    let steps = "300";
+    let status = sph()
+        .args([
+            "stability",
+            "cases/poiseuille.toml",
+            "--quiet",
+            "--steps",
+            steps,
+            "--tolerance",
+            "0.1",
+        ])
+        .args(coarse)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("stability.json")).unwrap()).unwrap();
+    let rows = doc["rows"].as_array().unwrap();
+    let csv = std::fs::read_to_string(out.join("stability.csv")).unwrap();
+    assert_eq!(csv.lines().count(), rows.len() + 1);
+    assert!(out.join("stability.png").metadata().unwrap().len() > 0);
+    let mut combos: Vec<String> = rows.iter().map(|r| format!("{}/{}", r["integrator"], r["walls"])).collect();
+    combos.dedup();
+    assert_eq!(combos.len(), 6, "{combos:?}");
+    // one run of `sph run` at the given factor for the row's integrator and walls: exit code
+    let run_at = |row: &serde_json::Value, cfl: f64| {
+        let mut c = sph();
+        c.args(["run", "cases/poiseuille.toml", "--quiet", "--max-steps", steps])
+            .args(coarse)
+            .arg("--set")
+            .arg(format!("time.integrator={}", row["integrator"].as_str().unwrap()))
+            .arg("--set")
+            .arg(format!("time.cfl={cfl}"))
+            .arg("--out")
+            .arg(out.join("check"));
+        if row["walls"] != "fixed_particles" {
+            c.arg("--set").arg(format!("walls={{ model = {} }}", row["walls"]));
+        }
+        c.stderr(std::process::Stdio::null()).status().unwrap().code()
+    };
+    let mut bracketed = 0;
+    for row in rows {
+        assert_eq!(row["limited_by"], "acoustic", "{row}");
+        let stable = row["cfl_stable"].as_f64().unwrap();
+        assert!(stable > 0.0 && stable <= 16.0);
+        assert!((row["coefficient_stable"].as_f64().unwrap() - 0.25 * stable).abs() < 1e-12);
+        assert_eq!(run_at(row, stable), Some(0), "{row}");
+        match row["cfl_unstable"].as_f64() {
+            Some(unstable) => {
+                assert!(unstable > stable && unstable - stable <= 0.1, "{row}");
+                assert_eq!(run_at(row, unstable), Some(2), "{row}");
+                bracketed += 1;
+            }
+            None => assert_eq!(stable, 16.0, "{row}"),
+        }
+    }
+    assert!(bracketed > 0, "no factor up to 16 went unstable: {rows:?}");
+}
+
+#[test]
+fn stability_refuses_a_fixed_step() {
+    let out = sph()
+        .args(["stability", "cases/stability/poiseuille_unstable.toml", "--quiet", "--out"])
+        .arg(tmp("stability-fixed"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("cases/stability/poiseuille_unstable.toml") && err.contains("time.dt = 0.05"),
+        "{err}"
+    );
 }
 
 #[cfg(not(feature = "hdf5"))]

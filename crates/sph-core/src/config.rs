@@ -36,6 +36,10 @@ pub struct Case {
     /// Snapshots of the particle fields; absent: none.
     #[serde(default)]
     pub output: Option<Output>,
+    /// The text the case was read from, so that errors found later (building the scene) name
+    /// the line; not part of the format.
+    #[serde(skip)]
+    pub origin: Option<Origin>,
 }
 
 /// `[output]`: snapshots of the particle fields (the `sph` command writes them to HDF5).
@@ -65,6 +69,13 @@ pub enum SnapshotField {
 fn all_snapshot_fields() -> Vec<SnapshotField> {
     use SnapshotField::*;
     vec![Velocity, Rho, P, Mass, Kind]
+}
+
+/// Where a case came from: its text and the dotted keys that overrides set.
+#[derive(Clone, Debug, Default)]
+pub struct Origin {
+    pub text: std::sync::Arc<str>,
+    pub overridden: Vec<String>,
 }
 
 /// `[monitors]`: the bounds the state is held to after each step (see [`crate::monitors`]);
@@ -406,12 +417,22 @@ pub struct Averaging {
     pub t_start: f64,
 }
 
+/// A number as an error message shows it: plain, or in scientific notation when very large or
+/// very small (1e-300 is not three hundred zeros).
+pub fn show(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Checks that `value` is finite and positive.
 pub fn positive(key: &str, value: f64) -> Result<f64> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(Error::invalid(key, value, "must be a finite positive number"))
+        Err(Error::invalid(key, show(value), "must be a finite positive number"))
     }
 }
 
@@ -420,7 +441,7 @@ pub fn non_negative(key: &str, value: f64) -> Result<f64> {
     if value.is_finite() && value >= 0.0 {
         Ok(value)
     } else {
-        Err(Error::invalid(key, value, "must be a finite number ≥ 0"))
+        Err(Error::invalid(key, show(value), "must be a finite number ≥ 0"))
     }
 }
 
@@ -429,23 +450,37 @@ impl Case {
     pub fn from_toml(text: &str, overrides: &[(String, String)]) -> Result<Self> {
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Parse(e.to_string()))?;
         // the file alone first, so that its errors point at its lines
-        let case: Case = toml::from_str(text).map_err(|e| Error::Parse(e.to_string()))?;
+        let mut case: Case = toml::from_str(text).map_err(|e| Error::Parse(e.to_string()))?;
+        let origin = Origin {
+            text: text.into(),
+            overridden: overrides.iter().map(|(k, _)| k.clone()).collect(),
+        };
         if overrides.is_empty() {
-            case.validate()?;
+            case.origin = Some(origin);
+            case.validate().map_err(|e| case.locate(e))?;
             return Ok(case);
         }
         for (key, value) in overrides {
             set_dotted(&mut table, key, value)?;
         }
-        let case: Case = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
+        let mut case: Case = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
             let keys: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
             Error::Override {
                 key: keys.join(", "),
                 message: e.to_string().trim().to_string(),
             }
         })?;
-        case.validate()?;
+        case.origin = Some(origin);
+        case.validate().map_err(|e| case.locate(e))?;
         Ok(case)
+    }
+
+    /// `e` with the line of the case's text that sets its key (see [`Error::located`]).
+    pub fn locate(&self, e: Error) -> Error {
+        match &self.origin {
+            Some(o) => e.located(&o.text, &o.overridden.iter().map(String::as_str).collect::<Vec<_>>()),
+            None => e,
+        }
     }
 
     /// Range and consistency checks that the types cannot express.
@@ -648,6 +683,32 @@ impl Case {
         }
         Ok(())
     }
+}
+
+/// The 1-based line of `text` that sets the dotted `key`: its `name = …` line under its
+/// `[table]` header (or the line of an inline table holding it), or the header of a table key.
+pub fn line_of(text: &str, key: &str) -> Option<usize> {
+    let mut table = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        let full = if let Some(header) = line.strip_prefix('[').and_then(|l| l.split(']').next()) {
+            table = header.trim().to_string();
+            table.clone()
+        } else if let Some((name, _)) = line.split_once('=').filter(|_| !line.starts_with('#')) {
+            let name = name.trim().trim_matches('"');
+            if table.is_empty() {
+                name.to_string()
+            } else {
+                format!("{table}.{name}")
+            }
+        } else {
+            continue;
+        };
+        if key == full || key.starts_with(&format!("{full}.")) && !line.starts_with('[') {
+            return Some(i + 1);
+        }
+    }
+    None
 }
 
 /// Sets `key` (dotted path) in `table` to `value`, parsed as a TOML value; a value that is not
