@@ -280,6 +280,11 @@ pub enum Walls {
         /// around them, with the hydrostatic term, Adami et al. 2012).
         #[serde(default)]
         pressure: WallPressure,
+        /// A last-resort repulsion from the wall planes within a quarter spacing of them, where
+        /// the wall particles' pressure normally keeps the fluid out (default false; for
+        /// violent impacts, see [`crate::physics::walls::Backstop`]).
+        #[serde(default)]
+        backstop: bool,
     },
     /// Mirror (ghost) particles, rebuilt from the fluid at each evaluation.
     Mirror {

@@ -89,6 +89,9 @@ pub struct Summary {
     pub errors: Vec<ErrorRecord>,
     /// Fluid particles that passed a wall (0 expected).
     pub particles_lost: usize,
+    /// The first crossings (at most [`MAX_CROSSINGS`]): which particle, when and where.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub wall_crossings: Vec<Crossing>,
     /// RMS differences from an experiment over its range (dam break: "front", "height").
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub reference_errors: Vec<crate::dam_break::ReferenceError>,
@@ -98,4 +101,19 @@ pub struct Summary {
     /// 16 hex digits: FNV-1a (64 bit) of the final positions, velocities and densities of the
     /// fluid and wall particles in creation order ([`crate::Simulation::state_checksum`]).
     pub state_checksum: String,
+}
+
+/// At most this many wall crossings are recorded.
+pub const MAX_CROSSINGS: usize = 20;
+
+/// A fluid particle found behind a wall at the end of a step.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Crossing {
+    pub particle: u32,
+    pub step: u64,
+    pub time: f64,
+    pub position: Vec<f64>,
+    pub velocity: Vec<f64>,
+    /// Distance behind the wall's plane.
+    pub depth: f64,
 }

@@ -17,7 +17,7 @@ use crate::physics::eos::Tait;
 use crate::physics::eta2;
 use crate::physics::rates::{PairRates, Rates};
 use crate::physics::viscosity::{Artificial, Inviscid, Laminar, MorrisViscosity, Viscosity};
-use crate::physics::walls::{ExtrapolatedPressure, LennardJones, MirrorNoSlip, Mirrors, Morris, WallVelocity};
+use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, MirrorNoSlip, Mirrors, Morris, WallVelocity};
 use crate::simulation::{Parts, Simulation, TimeStep};
 
 fn vector<const D: usize>(v: &Option<Vec<f64>>) -> Option<Vector<D>> {
@@ -154,7 +154,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     let n_fluid = particles.len();
     let (mut mirrors, mut lennard_jones, mut no_slip) = (None, None, NoSlipKind::WallVelocity);
     let mut wall_suction = false;
-    let mut extrapolated = None;
+    let (mut extrapolated, mut backstop) = (None, None);
     let mut margin = radius;
     let walls = match &case.walls {
         Walls::FixedParticles {
@@ -163,7 +163,16 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
             beta_max,
             suction,
             pressure,
+            backstop: with_backstop,
         } => {
+            if *with_backstop {
+                backstop = Some(Backstop {
+                    planes: layout.planes.clone(),
+                    range: 0.25 * dx,
+                    strength: 0.01 * c0 * c0,
+                });
+                passes.push("wall_backstop".into());
+            }
             let channel = matches!(case.geometry, Geometry::Channel { .. });
             wall_suction = suction.unwrap_or(channel);
             if *pressure == WallPressure::Extrapolated {
@@ -354,6 +363,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         rates,
         mirrors,
         lennard_jones,
+        backstop,
         body: total_force,
         tableau: Tableau::of(case.time.integrator),
         integrator: case.time.integrator.name().to_string(),

@@ -19,8 +19,8 @@ use crate::monitors::{Monitors, Peaks, hint};
 use crate::particles::{Kind, Particles, Vector};
 use crate::physics::eos::Tait;
 use crate::physics::rates::Rates;
-use crate::physics::walls::{ExtrapolatedPressure, LennardJones, Mirrors, Plane};
-use crate::report::{Counts, ErrorRecord, Profile, ProfileRow, StepStats, Summary};
+use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, Mirrors, Plane};
+use crate::report::{Counts, Crossing, ErrorRecord, MAX_CROSSINGS, Profile, ProfileRow, StepStats, Summary};
 
 /// How dt is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,6 +50,7 @@ pub struct Parts<const D: usize> {
     pub rates: Box<dyn Rates<D>>,
     pub mirrors: Option<Mirrors<D>>,
     pub lennard_jones: Option<LennardJones<D>>,
+    pub backstop: Option<Backstop<D>>,
     pub body: Option<Vector<D>>,
     pub tableau: Tableau,
     pub integrator: String,
@@ -97,6 +98,7 @@ pub struct Simulation<const D: usize> {
     profile_grid: Option<BackgroundGrid<D>>,
     /// By creation index: whether the fluid particle has ever been behind a wall.
     lost: Vec<bool>,
+    crossings: Vec<Crossing>,
     peaks: Peaks,
     /// The monitor that stopped the run, if one did.
     tripped: Option<&'static str>,
@@ -148,6 +150,7 @@ impl<const D: usize> Simulation<D> {
             last_dt: 0.0,
             profile_grid,
             lost: vec![false; n_fluid],
+            crossings: Vec::new(),
             peaks: Peaks::default(),
             tripped: None,
             warnings: Vec::new(),
@@ -353,14 +356,26 @@ impl<const D: usize> Simulation<D> {
     fn non_finite(&mut self) -> Option<String> {
         let p = &self.s.particles;
         let planes = &self.s.planes;
-        let behind: Vec<u32> = (0..self.s.n_fluid)
+        let behind: Vec<(usize, f64)> = (0..self.s.n_fluid)
             .into_par_iter()
             .with_min_len(MIN_LEN)
-            .filter(|&i| planes.iter().any(|w| w.distance(&p.pos[i]) < 0.0))
-            .map(|i| p.id[i])
+            .filter_map(|i| {
+                let depth = planes.iter().map(|w| -w.distance(&p.pos[i])).fold(f64::NEG_INFINITY, f64::max);
+                (depth > 0.0).then_some((i, depth))
+            })
             .collect();
-        for id in behind {
-            self.lost[id as usize] = true;
+        for (i, depth) in behind {
+            let id = p.id[i];
+            if !std::mem::replace(&mut self.lost[id as usize], true) && self.crossings.len() < MAX_CROSSINGS {
+                self.crossings.push(Crossing {
+                    particle: id,
+                    step: self.steps,
+                    time: self.time,
+                    position: p.pos[i].as_slice().to_vec(),
+                    velocity: p.vel[i].as_slice().to_vec(),
+                    depth,
+                });
+            }
         }
         (0..self.s.n_fluid)
             .into_par_iter()
@@ -553,6 +568,9 @@ impl<const D: usize> Simulation<D> {
         if let Some(lj) = &self.s.lennard_jones {
             lj.apply(p, &mut self.acc, self.s.n_fluid);
         }
+        if let Some(b) = &self.s.backstop {
+            b.apply(p, &mut self.acc, self.s.n_fluid);
+        }
         if let Some(g) = self.s.body {
             self.acc.par_iter_mut().with_min_len(MIN_LEN).for_each(|a| *a += g);
         }
@@ -628,6 +646,7 @@ impl<const D: usize> Simulation<D> {
             threads: rayon::current_num_threads(),
             errors: self.errors.clone(),
             particles_lost: self.particles_lost(),
+            wall_crossings: self.crossings.clone(),
             reference_errors: self.s.probe.as_ref().map_or_else(Vec::new, |p| p.reference_errors()),
             front_rms_t3: self.s.probe.as_ref().and_then(|p| p.front_rms_upto(3.0)),
             state_checksum: format!("{:016x}", self.state_checksum()),

@@ -158,6 +158,40 @@ impl<const D: usize> Mirrors<D> {
     }
 }
 
+/// A last-resort repulsion from the wall planes, for fixed wall particles in violent flows: a
+/// fluid particle at distance d < r_b = Δx/4 in front of a plane (where the wall particles'
+/// pressure normally keeps it out: fluid sits Δx/2 from the plane at rest) gets the
+/// Lennard-Jones acceleration of eq. 12 against the plane, a = D [(r_b/d)⁴ − (r_b/d)²] n / d,
+/// zero beyond r_b. Its potential D [(r_b/d)⁴/4 − (r_b/d)²/2 + 1/4] grows without bound as
+/// d → 0, so no particle reaches the plane; the adaptive step's force limit follows the
+/// acceleration while it acts.
+#[derive(Clone, Debug)]
+pub struct Backstop<const D: usize> {
+    pub planes: Vec<Plane<D>>,
+    pub range: f64,
+    pub strength: f64,
+}
+
+impl<const D: usize> Backstop<D> {
+    /// Adds the repulsion to the accelerations of the first `n_fluid` particles.
+    pub fn apply(&self, particles: &Particles<D>, acc: &mut [Vector<D>], n_fluid: usize) {
+        acc[..n_fluid]
+            .par_iter_mut()
+            .zip(particles.pos[..n_fluid].par_iter())
+            .with_min_len(4096)
+            .for_each(|(a, x)| {
+                for w in &self.planes {
+                    let d = w.distance(x);
+                    if d < self.range {
+                        let s = self.range / d.max(1e-3 * self.range);
+                        let s2 = s * s;
+                        *a += w.normal * (self.strength * (s2 * s2 - s2) / d.max(1e-3 * self.range));
+                    }
+                }
+            });
+    }
+}
+
 /// Lennard-Jones repulsion from boundary points on the walls (paper eq. 12, Monaghan 1994):
 /// f(r) = D [(r₀/r)^p₁ − (r₀/r)^p₂] r / r² for r < r₀, zero beyond, as an acceleration.
 /// The points take no part in the kernel sums, so they exert no shear.
@@ -221,6 +255,36 @@ mod tests {
             normal: Vector::<2>::new(0.0, 1.0),
             velocity: Vector::<2>::new(2.0, 0.0),
         }
+    }
+
+    #[test]
+    fn the_backstop_acts_only_near_a_wall_and_stops_what_comes_at_it() {
+        let b = Backstop {
+            planes: vec![floor()],
+            range: 0.25,
+            strength: 4.0,
+        };
+        let accel = |y: f64| {
+            let mut p = Particles::<2>::default();
+            p.push(Kind::Fluid, Vector::<2>::new(0.3, y), Vector::zeros(), 1.0, 1.0, NO_PLANE);
+            let mut acc = vec![Vector::<2>::zeros()];
+            b.apply(&p, &mut acc, 1);
+            acc[0]
+        };
+        assert_eq!(accel(0.25), Vector::<2>::zeros());
+        assert_eq!(accel(0.5), Vector::<2>::zeros());
+        let a = accel(0.1);
+        assert!(a[0] == 0.0 && a[1] > 0.0, "{a}");
+        // a particle coming at 2 m/s (kinetic energy 2 < the potential's 4 · 2.25 at r_b/2)
+        // turns back before half the range
+        let (mut y, mut v, dt) = (0.25, -2.0, 1e-5);
+        let mut lowest = y;
+        while v < 0.0 {
+            v += accel(y)[1] * dt;
+            y += v * dt;
+            lowest = lowest.min(y);
+        }
+        assert!(lowest > 0.125, "{lowest}");
     }
 
     #[test]
