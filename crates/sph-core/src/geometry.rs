@@ -57,6 +57,9 @@ fn axis<const D: usize>(k: usize) -> Vector<D> {
     e
 }
 
+/// Spacings along a channel's periodic axes when the case gives no length (or depth).
+pub const DEFAULT_PERIODIC_SPACINGS: usize = 12;
+
 /// Most particles a case may ask for: about 200 bytes each stay well inside a 24 GiB machine.
 pub const MAX_PARTICLES: f64 = 5e7;
 
@@ -65,7 +68,8 @@ impl<const D: usize> Layout<D> {
     pub fn new(case: &Case, dx: f64, radius: f64) -> Result<Self> {
         let extent = match case.geometry {
             Geometry::Channel { width, length, depth, .. } => {
-                width * length.unwrap_or(12.0 * dx) * if D == 3 { depth.or(length).unwrap_or(12.0 * dx) } else { 1.0 }
+                let default = DEFAULT_PERIODIC_SPACINGS as f64 * dx;
+                width * length.unwrap_or(default) * if D == 3 { depth.or(length).unwrap_or(default) } else { 1.0 }
             }
             Geometry::DamBreak {
                 column_width,
@@ -89,9 +93,9 @@ impl<const D: usize> Layout<D> {
                 top_wall_velocity,
             } => {
                 let periodic_count = |key: &str, v: Option<f64>| -> Result<usize> {
-                    let n = v.map_or(12, |l| (l / dx).round() as usize);
+                    let n = v.map_or(DEFAULT_PERIODIC_SPACINGS, |l| (l / dx).round() as usize);
                     if (n as f64) * dx < 2.0 * radius {
-                        let value = v.unwrap_or(12.0 * dx);
+                        let value = v.unwrap_or(DEFAULT_PERIODIC_SPACINGS as f64 * dx);
                         return Err(Error::invalid(
                             key,
                             value,
