@@ -172,8 +172,11 @@ class Simulation:
         """What summary.json holds, as a dict.
 
         case, dimension, particles, steps, t_end, time, status ("ok" or "unstable", with a
-        diagnosis), errors (one {"time", "field", "l2_rel", "linf_rel"} per reference time
-        reached), the time step's figures and the run's speed.
+        diagnosis and the monitor that tripped), errors (one {"time", "field", "l2_rel",
+        "linf_rel"} per reference time reached), the time step's figures and the run's speed,
+        warnings (monitors beyond their bounds in a run that only warns), monitors (the peaks
+        they saw), particles_lost and wall_crossings, reference_errors (dam break) and
+        state_checksum (a hash of the final particle state). The README lists every key.
         """
     def profiles(self) -> List[Dict[str, Any]]:
         """The profiles recorded at the reference times reached so far.
