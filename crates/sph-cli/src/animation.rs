@@ -180,6 +180,9 @@ mod tests {
         fn last_dt(&self) -> (f64, &'static str) {
             (0.0, "fixed")
         }
+        fn checkpoint(&self, _: &str) -> sph_core::Checkpoint {
+            unreachable!("the animation takes no checkpoints")
+        }
         fn fields(&self) -> Fields {
             Fields {
                 dimension: 2,

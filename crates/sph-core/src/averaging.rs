@@ -1,12 +1,12 @@
 //! The background grid of section 2.6: per-cell space averages of the fluid particles'
 //! velocity, density and pressure at each step, and their time averages from a start time on.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::particles::{Kind, Particles, Vector};
 
 /// Averages of one cell.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CellAverage {
     pub count: f64,
     pub u: [f64; 3],
@@ -25,6 +25,14 @@ pub struct ProfilePoint {
     pub p: f64,
     /// Particles that contributed (per sample, for a time average: mean per sample).
     pub count: f64,
+}
+
+/// What a background grid has accumulated: its latest space averages and its time sums.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GridState {
+    pub space: Vec<CellAverage>,
+    pub time_sum: Vec<CellAverage>,
+    pub samples: u64,
 }
 
 /// A uniform grid of cells over `[lo, hi]`.
@@ -145,6 +153,25 @@ impl<const D: usize> BackgroundGrid<D> {
     /// Number of samples in the time averages.
     pub fn samples(&self) -> u64 {
         self.samples
+    }
+
+    /// What the grid has accumulated.
+    pub fn state(&self) -> GridState {
+        GridState {
+            space: self.space.clone(),
+            time_sum: self.time_sum.clone(),
+            samples: self.samples,
+        }
+    }
+
+    /// Puts back what [`Self::state`] took; `None` if it is of a grid with another cell count.
+    pub fn set_state(&mut self, state: GridState) -> Option<()> {
+        let n = self.space.len();
+        (state.space.len() == n && state.time_sum.len() == n).then(|| {
+            self.space = state.space;
+            self.time_sum = state.time_sum;
+            self.samples = state.samples;
+        })
     }
 
     /// The latest space averages, cell by cell (axis 0 fastest), with their centres.

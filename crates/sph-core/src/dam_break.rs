@@ -8,7 +8,7 @@
 //! - residual column height: the largest y of such a particle in the first two particle columns
 //!   at the back wall (x < 2Δx); η = (y + Δx/2) / (2a) against τ = t √(g/a).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::grid::Grid;
 use crate::particles::{Kind, Particles, Vector};
@@ -17,7 +17,7 @@ use crate::particles::{Kind, Particles, Vector};
 pub const MIN_NEIGHBOURS: usize = 3;
 
 /// One measurement.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
     pub t: f64,
     /// t √(2g/a)

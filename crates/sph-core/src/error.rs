@@ -20,6 +20,9 @@ pub enum Error {
         message: String,
         line: Option<usize>,
     },
+    /// A checkpoint cannot be read, or is not of the case or scene it is to resume.
+    #[error("{0}")]
+    Checkpoint(String),
     /// Reading a file failed.
     #[error("{path}: {source}")]
     Io {

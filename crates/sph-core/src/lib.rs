@@ -32,6 +32,7 @@
 
 pub mod analytic;
 pub mod averaging;
+pub mod checkpoint;
 pub mod config;
 pub mod dam_break;
 pub mod domain;
@@ -47,6 +48,7 @@ pub mod report;
 pub mod scene;
 pub mod simulation;
 
+pub use checkpoint::Checkpoint;
 pub use config::Case;
 pub use error::{Error, Result};
 pub use report::Summary;
@@ -190,6 +192,8 @@ pub trait View {
     fn last_dt(&self) -> (f64, &'static str);
     /// The particle fields, fluid and wall, in creation order.
     fn fields(&self) -> Fields;
+    /// A checkpoint of the run now; `case` is the [`checkpoint::case_text`] of its case.
+    fn checkpoint(&self, case: &str) -> Checkpoint;
 }
 
 impl<const D: usize> View for Simulation<D> {
@@ -207,6 +211,10 @@ impl<const D: usize> View for Simulation<D> {
 
     fn last_dt(&self) -> (f64, &'static str) {
         self.last_dt()
+    }
+
+    fn checkpoint(&self, case: &str) -> Checkpoint {
+        self.checkpoint(case)
     }
 
     fn fields(&self) -> Fields {

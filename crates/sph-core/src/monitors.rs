@@ -11,7 +11,7 @@
 //!   (h = −ĝ·x); a scene at rest without gravity has nothing to scale by and no energy monitor.
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::config::MonitorAction;
 use crate::integrate::Limits;
@@ -21,7 +21,8 @@ use crate::particles::{Particles, Vector};
 #[derive(Clone, Copy, Debug)]
 pub struct EnergyBudget<const D: usize> {
     gravity: Vector<D>,
-    initial: f64,
+    /// E₀; a resumed run takes it from its checkpoint.
+    pub(crate) initial: f64,
     scale: f64,
 }
 
@@ -66,14 +67,14 @@ pub struct Monitors<const D: usize> {
 }
 
 /// The largest values the monitors have seen (summary.json's `monitors`).
-#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Peaks {
     /// max |ρ/ρ₀ − 1| over fluid particles and steps.
     pub max_density_deviation: f64,
     /// max |v|/c₀.
     pub max_mach: f64,
     /// max (E − E₀)/E_ref (scenes with an energy monitor).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_energy_growth: Option<f64>,
 }
 

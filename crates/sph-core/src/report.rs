@@ -1,6 +1,6 @@
 //! What a run reports: summary.json's content and the profiles beside it.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Particle counts.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
@@ -12,7 +12,7 @@ pub struct Counts {
 /// An error against the reference at one time:
 /// l2_rel = ‖u − u_exact‖₂ / ‖u_exact‖₂ and linf_rel = max|u − u_exact| / max|u_exact| over
 /// the fluid particles, u the velocity component along x.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ErrorRecord {
     pub time: f64,
     pub field: String,
@@ -21,7 +21,7 @@ pub struct ErrorRecord {
 }
 
 /// One row of a reported profile: the background grid's row average beside the reference.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ProfileRow {
     pub y: f64,
     pub u_sph: f64,
@@ -30,7 +30,7 @@ pub struct ProfileRow {
 }
 
 /// A profile u(y) at a reported time.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Profile {
     pub time: f64,
     pub rows: Vec<ProfileRow>,

@@ -3,6 +3,8 @@
 //! One evaluation of the rates: equation of state → mirror particles (if any) → cell grid →
 //! pair loop → Lennard-Jones repulsion (if any) → body forces (if any).
 
+mod state;
+
 use std::time::Instant;
 
 use rayon::prelude::*;

@@ -1,0 +1,151 @@
+//! A simulation's evolving state out to a [`Checkpoint`] and back in.
+//!
+//! The scene (kernel, passes, walls, monitors' bounds) is rebuilt from the case; what a
+//! checkpoint holds is what the steps change. The scratch arrays of a step (`x0`, sums, rates)
+//! and the cell grid are rebuilt by the next step before they are read, and mirror particles
+//! at its first evaluation, so they are left out.
+
+use super::Simulation;
+use crate::checkpoint::{Checkpoint, ParticleState};
+use crate::particles::{Kind, Vector};
+use crate::{Error, Result};
+
+/// The limits that can set an adaptive step ("none" before the first).
+const LIMITS: [&str; 5] = ["none", "acoustic", "viscous", "force", "wall"];
+/// The monitors that can stop a run.
+const MONITORS: [&str; 4] = ["non_finite", "density", "mach", "energy"];
+
+fn misfit(what: impl std::fmt::Display) -> Error {
+    Error::Checkpoint(format!("the checkpoint does not fit the scene: {what}"))
+}
+
+/// The `&'static str` of `names` equal to `name`.
+fn known(names: &[&'static str], name: &str, what: &str) -> Result<&'static str> {
+    names
+        .iter()
+        .find(|n| **n == name)
+        .copied()
+        .ok_or_else(|| misfit(format!("unknown {what} `{name}`")))
+}
+
+impl<const D: usize> Simulation<D> {
+    /// The state now, of a run of the case whose [`crate::checkpoint::case_text`] is `case`.
+    pub fn checkpoint(&self, case: &str) -> Checkpoint {
+        let p = &self.s.particles;
+        let n = self.n_real;
+        let flat = |v: &[Vector<D>]| v[..n].iter().flat_map(|x| x.iter().copied()).collect();
+        Checkpoint {
+            case: case.to_string(),
+            dimension: D,
+            time: self.time,
+            steps: self.steps,
+            particles: ParticleState {
+                pos: flat(&p.pos),
+                vel: flat(&p.vel),
+                rho: p.rho[..n].to_vec(),
+                p: p.p[..n].to_vec(),
+                mass: p.mass[..n].to_vec(),
+                kind: p.kind[..n].iter().map(|&k| k as u8).collect(),
+                plane: p.plane[..n].to_vec(),
+                id: p.id[..n].to_vec(),
+            },
+            interactions: self.interactions,
+            max_accel: self.max_accel,
+            errors: self.errors.clone(),
+            profiles: self.profiles.clone(),
+            next_report: self.next_report,
+            diagnosis: self.diagnosis.clone(),
+            tripped: self.tripped.map(str::to_string),
+            wall_seconds: self.wall_seconds,
+            dt_min: self.dt_min,
+            dt_max: self.dt_max,
+            limited_by: self.limited_by.to_string(),
+            last_dt: self.last_dt,
+            averaging: self.s.averaging.as_ref().map(|g| g.state()),
+            profile_grid: self.profile_grid.as_ref().map(|g| g.state()),
+            lost: self.lost.clone(),
+            peaks: self.peaks,
+            warnings: self.warnings.clone(),
+            probe_samples: self.probe_samples().to_vec(),
+            initial_energy: self.s.monitors.energy.as_ref().map(|e| e.initial),
+        }
+    }
+
+    /// Replaces the state by the checkpoint's. The caller checks that the checkpoint is of this
+    /// scene's case ([`crate::AnySimulation::resume`] does); a state of another size is refused.
+    pub fn resume(&mut self, c: Checkpoint) -> Result<()> {
+        let n = self.n_real;
+        let q = c.particles;
+        if c.dimension != D {
+            return Err(misfit(format!("it is {}D, the scene {D}D", c.dimension)));
+        }
+        let sizes = [q.pos.len() / D, q.vel.len() / D, q.rho.len(), q.p.len(), q.mass.len(), q.kind.len()];
+        if q.pos.len() != n * D || sizes.iter().chain([&q.plane.len(), &q.id.len()]).any(|&m| m != n) {
+            return Err(misfit(format!("{} particles where the scene has {n}", q.rho.len())));
+        }
+        if c.lost.len() != self.s.n_fluid {
+            return Err(misfit(format!(
+                "{} fluid particles where the scene has {}",
+                c.lost.len(),
+                self.s.n_fluid
+            )));
+        }
+        let kind = q
+            .kind
+            .iter()
+            .map(|&k| match k {
+                0 => Ok(Kind::Fluid),
+                1 => Ok(Kind::Wall),
+                _ => Err(misfit(format!("particle kind {k}"))),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let vectors = |flat: &[f64]| flat.chunks_exact(D).map(Vector::<D>::from_column_slice).collect();
+        let p = &mut self.s.particles;
+        p.truncate(n);
+        p.pos = vectors(&q.pos);
+        p.vel = vectors(&q.vel);
+        p.rho = q.rho;
+        p.p = q.p;
+        p.mass = q.mass;
+        p.kind = kind;
+        p.plane = q.plane;
+        p.id = q.id;
+        let grids = [
+            (self.s.averaging.as_mut(), c.averaging, "background grid"),
+            (self.profile_grid.as_mut(), c.profile_grid, "profile grid"),
+        ];
+        for (grid, state, name) in grids {
+            match (grid, state) {
+                (Some(g), Some(s)) => g.set_state(s).ok_or_else(|| misfit(format!("the {name} has another size")))?,
+                (None, None) => {}
+                _ => return Err(misfit(format!("the {name} is in one and not the other"))),
+            }
+        }
+        match &mut self.s.probe {
+            Some(probe) => probe.samples = c.probe_samples,
+            None if !c.probe_samples.is_empty() => return Err(misfit("probe samples for a scene without a probe")),
+            None => {}
+        }
+        if let (Some(e), Some(initial)) = (&mut self.s.monitors.energy, c.initial_energy) {
+            e.initial = initial;
+        }
+        self.time = c.time;
+        self.steps = c.steps;
+        self.interactions = c.interactions;
+        self.max_accel = c.max_accel;
+        self.errors = c.errors;
+        self.profiles = c.profiles;
+        self.next_report = c.next_report;
+        self.diagnosis = c.diagnosis;
+        self.tripped = c.tripped.map(|t| known(&MONITORS, &t, "monitor")).transpose()?;
+        self.wall_seconds = c.wall_seconds;
+        self.dt_min = c.dt_min;
+        self.dt_max = c.dt_max;
+        self.limited_by = known(&LIMITS, &c.limited_by, "limit")?;
+        self.last_dt = c.last_dt;
+        self.lost = c.lost;
+        self.peaks = c.peaks;
+        self.warnings = c.warnings;
+        Ok(())
+    }
+}

@@ -1,0 +1,124 @@
+//! Checkpoint and resume: a run stopped after some steps, written to JSON, read back and
+//! resumed in a fresh simulation ends in the same state, bit for bit, as a run never stopped.
+
+mod common;
+
+use common::case;
+use sph_core::checkpoint::case_text;
+use sph_core::{AnySimulation, Case, Checkpoint};
+
+/// summary.json without what depends on the wall clock.
+fn summary(sim: &AnySimulation) -> serde_json::Value {
+    let mut s = serde_json::to_value(sim.summary()).unwrap();
+    for key in ["wall_seconds", "particle_steps_per_second", "interactions_per_second"] {
+        s.as_object_mut().unwrap().remove(key);
+    }
+    s
+}
+
+/// Stops a run of `case` after `n` steps, resumes it from its checkpoint's JSON and compares
+/// the end with that of an uninterrupted run.
+fn resumes_bit_for_bit(case: &Case, n: u64) {
+    let mut whole = AnySimulation::new(case, "test").unwrap();
+    whole.run(f64::INFINITY, None, |_| true);
+    let text = case_text(case).unwrap();
+    let mut first = AnySimulation::new(case, "test").unwrap();
+    first.run(f64::INFINITY, Some(n), |_| true);
+    assert_eq!(first.steps(), n);
+    let json = first.checkpoint(&text).to_json();
+    let checkpoint = Checkpoint::from_json(&json).unwrap();
+    assert_eq!(checkpoint.to_json(), json, "the JSON reads back to the same checkpoint");
+    let mut resumed = AnySimulation::resume(case, "test", checkpoint).unwrap();
+    assert_eq!((resumed.steps(), resumed.time()), (n, first.time()));
+    resumed.run(f64::INFINITY, None, |_| true);
+    assert_eq!(summary(&resumed), summary(&whole));
+    assert_eq!(resumed.summary().state_checksum, whole.summary().state_checksum);
+    assert_eq!(resumed.fields(), whole.fields());
+    assert_eq!(resumed.profiles(), whole.profiles());
+    assert_eq!(resumed.probe_samples(), whole.probe_samples());
+    assert_eq!(resumed.averaged_profile(true), whole.averaged_profile(true));
+    assert_eq!(resumed.averaged_profile(false), whole.averaged_profile(false));
+}
+
+fn poiseuille(walls: &str) -> Case {
+    poiseuille_at("0.1", walls)
+}
+
+fn poiseuille_at(spacing: &str, walls: &str) -> Case {
+    case(
+        "poiseuille.toml",
+        &[
+            ("particles.spacing", spacing),
+            ("time.t_end", "1.0"),
+            ("reference.times", "[0.25, 0.5, 1.0]"),
+            ("averaging.t_start", "0.5"),
+            ("walls.model", walls),
+        ],
+    )
+}
+
+#[test]
+fn poiseuille_with_reference_and_averaging_resumes_bit_for_bit() {
+    // 263 steps: past the first reference time, between two reorders (every 25 steps)
+    resumes_bit_for_bit(&poiseuille("fixed_particles"), 263);
+}
+
+#[test]
+fn poiseuille_with_mirror_walls_resumes_bit_for_bit() {
+    resumes_bit_for_bit(&poiseuille("mirror"), 300);
+}
+
+#[test]
+fn dam_break_with_probe_and_walls_resumes_bit_for_bit() {
+    let c = case("dam_break.toml", &[("particles.spacing", "0.005715"), ("time.t_end", "0.05")]);
+    resumes_bit_for_bit(&c, 137);
+}
+
+#[test]
+fn an_unstable_run_resumes_as_it_stopped() {
+    let c = case("stability/poiseuille_unstable.toml", &[]);
+    let mut sim = AnySimulation::new(&c, "test").unwrap();
+    sim.run(f64::INFINITY, None, |_| true);
+    let stopped = summary(&sim);
+    assert_eq!(stopped["status"], "unstable");
+    let json = sim.checkpoint(&case_text(&c).unwrap()).to_json();
+    let mut resumed = AnySimulation::resume(&c, "test", Checkpoint::from_json(&json).unwrap()).unwrap();
+    assert!(resumed.finished());
+    assert_eq!(resumed.run(f64::INFINITY, None, |_| true), 0);
+    assert_eq!(summary(&resumed), stopped);
+}
+
+#[test]
+fn a_checkpoint_resumes_its_own_case_only() {
+    let c = poiseuille("fixed_particles");
+    let mut sim = AnySimulation::new(&c, "test").unwrap();
+    sim.run(f64::INFINITY, Some(10), |_| true);
+    let checkpoint = sim.checkpoint(&case_text(&c).unwrap());
+    let other = poiseuille_at("0.05", "fixed_particles");
+    let e = AnySimulation::resume(&other, "test", checkpoint)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("another case") && e.contains("spacing = 0.05"), "{e}");
+    let e = Checkpoint::from_json("{\"case\": 1}").expect_err("refused").to_string();
+    assert!(e.contains("not a checkpoint"), "{e}");
+}
+
+#[test]
+fn a_checkpoint_file_is_replaced_whole() {
+    let c = poiseuille("fixed_particles");
+    let mut sim = AnySimulation::new(&c, "test").unwrap();
+    let text = case_text(&c).unwrap();
+    let dir = std::env::temp_dir().join(format!("sph-checkpoint-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("checkpoint.json");
+    sim.checkpoint(&text).write(&path).unwrap();
+    sim.run(f64::INFINITY, Some(5), |_| true);
+    sim.checkpoint(&text).write(&path).unwrap();
+    assert_eq!(Checkpoint::read(&path).unwrap(), sim.checkpoint(&text));
+    let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names, ["checkpoint.json"], "no temporary file is left");
+    let e = Checkpoint::read(&dir.join("none.json")).expect_err("no file").to_string();
+    assert!(e.contains("none.json"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
