@@ -28,7 +28,8 @@ fn resumes_bit_for_bit(case: &Case, n: u64) {
     let json = first.checkpoint(&text).to_json();
     let checkpoint = Checkpoint::from_json(&json).unwrap();
     assert_eq!(checkpoint.to_json(), json, "the JSON reads back to the same checkpoint");
-    let mut resumed = AnySimulation::resume(case, "test", checkpoint).unwrap();
+    let mut resumed = AnySimulation::new(case, "test").unwrap();
+    resumed.resume(case, checkpoint).unwrap();
     assert_eq!((resumed.steps(), resumed.time()), (n, first.time()));
     resumed.run(f64::INFINITY, None, |_| true);
     assert_eq!(summary(&resumed), summary(&whole));
@@ -82,7 +83,8 @@ fn an_unstable_run_resumes_as_it_stopped() {
     let stopped = summary(&sim);
     assert_eq!(stopped["status"], "unstable");
     let json = sim.checkpoint(&case_text(&c).unwrap()).to_json();
-    let mut resumed = AnySimulation::resume(&c, "test", Checkpoint::from_json(&json).unwrap()).unwrap();
+    let mut resumed = AnySimulation::new(&c, "test").unwrap();
+    resumed.resume(&c, Checkpoint::from_json(&json).unwrap()).unwrap();
     assert!(resumed.finished());
     assert_eq!(resumed.run(f64::INFINITY, None, |_| true), 0);
     assert_eq!(summary(&resumed), stopped);
@@ -95,10 +97,8 @@ fn a_checkpoint_resumes_its_own_case_only() {
     sim.run(f64::INFINITY, Some(10), |_| true);
     let checkpoint = sim.checkpoint(&case_text(&c).unwrap());
     let other = poiseuille_at("0.05", "fixed_particles");
-    let e = AnySimulation::resume(&other, "test", checkpoint)
-        .err()
-        .expect("refused")
-        .to_string();
+    let mut sim = AnySimulation::new(&other, "test").unwrap();
+    let e = sim.resume(&other, checkpoint).expect_err("refused").to_string();
     assert!(e.contains("another case") && e.contains("spacing = 0.05"), "{e}");
     let e = Checkpoint::from_json("{\"case\": 1}").expect_err("refused").to_string();
     assert!(e.contains("not a checkpoint"), "{e}");

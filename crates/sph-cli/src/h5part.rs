@@ -52,7 +52,41 @@ impl Snapshots {
             .create("case")
             .and_then(|a| a.write_scalar(&text))
             .with_context(|| format!("{}: cannot write the attribute case", path.display()))?;
-        let mut s = Self {
+        let mut s = Self::series(file, path, output, sim);
+        if s.interval.is_some() {
+            s.write_step(sim.time(), sim.steps(), &sim.fields())?;
+        }
+        Ok(Some(s))
+    }
+
+    /// Goes on with `dir/snapshots.h5` for a run resumed from a checkpoint: the final state of
+    /// the run that stopped (unless it fell on the snapshot interval), the snapshots of later
+    /// steps (of a run that went on past the checkpoint) and the group `grid` are removed, and
+    /// the series continues the `Step#N` numbering, as that of an uninterrupted run. Without the file, a new series starts
+    /// as [`Self::create`] starts one.
+    pub fn resume(dir: &Path, case: &Case, case_text: &str, sim: &AnySimulation) -> Result<Option<Self>> {
+        let Some(output) = &case.output else {
+            return Ok(None);
+        };
+        let path = dir.join("snapshots.h5");
+        if !path.exists() {
+            return Self::create(dir, case, case_text, sim);
+        }
+        let file = hdf5::File::open_rw(&path).with_context(|| format!("{}: cannot open", path.display()))?;
+        let of_case = file.attr("case").and_then(|a| a.read_scalar::<VarLenUnicode>());
+        if of_case.map_or(true, |t| t.as_str() != case_text) {
+            anyhow::bail!("{}: the snapshots are not of this case", path.display());
+        }
+        let mut s = Self::series(file, path, output, sim);
+        s.reopen(sim.steps())
+            .with_context(|| format!("{}: cannot go on with the snapshots", s.path.display()))?;
+        s.layout(&sim.fields());
+        Ok(Some(s))
+    }
+
+    /// An empty series in `file`.
+    fn series(file: hdf5::File, path: PathBuf, output: &sph_core::config::Output, sim: &AnySimulation) -> Self {
+        Self {
             file,
             path,
             interval: output.snapshot_interval,
@@ -62,23 +96,51 @@ impl Snapshots {
             datasets: Vec::new(),
             particles: 0,
             dimension: sim.dimension(),
-        };
-        if s.interval.is_some() {
-            s.write_step(sim.time(), sim.steps(), &sim.fields())?;
         }
-        Ok(Some(s))
     }
 
-    /// Writes a snapshot if one is due after this step.
-    pub fn observe(&mut self, view: &dyn View) -> Result<()> {
-        let Some(interval) = self.interval else {
-            return Ok(());
-        };
-        let t = view.time();
-        if t >= self.next - 1e-9 * interval && self.written.last().is_none_or(|w| w.1 != view.steps()) {
-            self.write_step(t, view.steps(), &view.fields())?;
+    /// Takes the file's snapshots on the interval up to step `steps` as written, and removes
+    /// the rest.
+    fn reopen(&mut self, steps: u64) -> hdf5::Result<()> {
+        if self.file.link_exists("grid") {
+            self.file.unlink("grid")?;
+        }
+        let mut k = 0;
+        while self.file.link_exists(&format!("Step#{k}")) {
+            let name = format!("Step#{k}");
+            let g = self.file.group(&name)?;
+            let at: u64 = g.attr("steps")?.read_scalar()?;
+            let time = g.attr("TimeValue")?.read_scalar()?;
+            let due = self.interval.is_some_and(|i| time >= self.next - 1e-9 * i);
+            if at > steps || !due {
+                self.file.unlink(&name)?;
+            } else {
+                self.written.push((time, at));
+                self.schedule(time);
+            }
+            k += 1;
         }
         Ok(())
+    }
+
+    /// The next snapshot is due at the first multiple of the interval after `time`.
+    fn schedule(&mut self, time: f64) {
+        if let Some(interval) = self.interval {
+            self.next = ((time / interval + 1e-9).floor() + 1.0) * interval;
+        }
+    }
+
+    /// Writes a snapshot if one is due after this step; returns whether it wrote one.
+    pub fn observe(&mut self, view: &dyn View) -> Result<bool> {
+        let Some(interval) = self.interval else {
+            return Ok(false);
+        };
+        let t = view.time();
+        let due = t >= self.next - 1e-9 * interval && self.written.last().is_none_or(|w| w.1 != view.steps());
+        if due {
+            self.write_step(t, view.steps(), &view.fields())?;
+        }
+        Ok(due)
     }
 
     /// Writes the final state (unless the last snapshot is of it), the background grid's
@@ -119,9 +181,7 @@ impl Snapshots {
         self.write_fields(&name, time, steps, f)
             .with_context(|| format!("{}: cannot write the group {name}", self.path.display()))?;
         self.written.push((time, steps));
-        if let Some(interval) = self.interval {
-            self.next = ((time / interval + 1e-9).floor() + 1.0) * interval;
-        }
+        self.schedule(time);
         Ok(())
     }
 
@@ -129,6 +189,19 @@ impl Snapshots {
         let g = self.file.create_group(name)?;
         g.new_attr::<f64>().shape(()).create("TimeValue")?.write_scalar(&time)?;
         g.new_attr::<u64>().shape(()).create("steps")?.write_scalar(&steps)?;
+        let (columns, kind) = self.columns(f);
+        for (name, data) in &columns {
+            g.new_dataset_builder().with_data(data).create(*name)?;
+        }
+        if kind {
+            g.new_dataset_builder().with_data(&f.kind).create("kind")?;
+        }
+        self.set_layout(&columns, kind, f.density.len());
+        Ok(())
+    }
+
+    /// The f64 datasets of a snapshot of `f`, as `output.fields` asks, and whether it has `kind`.
+    fn columns(&self, f: &Fields) -> (Vec<(&'static str, Vec<f64>)>, bool) {
         let d = f.dimension;
         let components = |names: &[&'static str], flat: &[f64]| -> Vec<(&'static str, Vec<f64>)> {
             (0..d)
@@ -146,18 +219,20 @@ impl Snapshots {
                 SnapshotField::Kind => kind = true,
             }
         }
-        let mut datasets = Vec::new();
-        for (name, data) in &columns {
-            g.new_dataset_builder().with_data(data).create(*name)?;
-            datasets.push((*name, Number::F64));
-        }
-        if kind {
-            g.new_dataset_builder().with_data(&f.kind).create("kind")?;
-            datasets.push(("kind", Number::U8));
-        }
-        self.datasets = datasets;
-        self.particles = f.density.len();
-        Ok(())
+        (columns, kind)
+    }
+
+    /// Records the datasets of a step, for the XDMF file.
+    fn set_layout(&mut self, columns: &[(&'static str, Vec<f64>)], kind: bool, particles: usize) {
+        let f64s = columns.iter().map(|c| (c.0, Number::F64));
+        self.datasets = f64s.chain(kind.then_some(("kind", Number::U8))).collect();
+        self.particles = particles;
+    }
+
+    /// Records the datasets a step of `f` would have.
+    fn layout(&mut self, f: &Fields) {
+        let (columns, kind) = self.columns(f);
+        self.set_layout(&columns, kind, f.density.len());
     }
 
     fn write_grid(&self, sim: &AnySimulation, shape: &sph_core::GridShape, groups: &mut Vec<&'static str>) -> hdf5::Result<()> {

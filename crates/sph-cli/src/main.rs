@@ -21,7 +21,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use sph_core::config::parse_assignment;
-use sph_core::{AnySimulation, Case};
+use sph_core::{AnySimulation, Case, Checkpoint};
 
 #[derive(Parser)]
 #[command(name = "sph", version, about = "Weakly-compressible SPH solver")]
@@ -51,9 +51,13 @@ struct RunArgs {
     /// (e.g. --set particles.spacing=0.02); repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
-    /// Stop after N steps.
+    /// Stop after N steps (N more steps with --resume).
     #[arg(long)]
     max_steps: Option<u64>,
+    /// Resume from a checkpoint of a run of the same case (OUT/checkpoint.json), going on
+    /// with its outputs.
+    #[arg(long, value_name = "CHECKPOINT")]
+    resume: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(long)]
     quiet: bool,
@@ -93,6 +97,14 @@ fn run(args: RunArgs) -> Result<ExitCode> {
     let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&name));
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the output folder", out.display()))?;
     let mut sim = AnySimulation::new(&case, &name).map_err(|e| anyhow::anyhow!("{}: {e}", args.case.display()))?;
+    if let Some(path) = &args.resume {
+        let checkpoint = Checkpoint::read(path)?;
+        sim.resume(&case, checkpoint)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        if !args.quiet {
+            eprintln!("{}: resumed at step {}, t = {:.4e} s", path.display(), sim.steps(), sim.time());
+        }
+    }
     let summary = sim.summary();
     if !args.quiet {
         eprintln!(
@@ -112,7 +124,7 @@ fn run(args: RunArgs) -> Result<ExitCode> {
         true => Some(start_animation(&plots_dir, &case, &sim)?),
         false => None,
     };
-    let mut recording = recording::Recording::start(&out, &args.case, &case, &sim, quiet)?;
+    let mut recording = recording::Recording::start(&out, &args.case, &case, &sim, quiet, args.resume.is_some())?;
     sim.run(f64::INFINITY, args.max_steps, |s| {
         if let Some(r) = recorder.as_mut() {
             r.observe(s);

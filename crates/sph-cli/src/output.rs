@@ -63,5 +63,5 @@ pub fn write_all(dir: &Path, case: &Case, sim: &AnySimulation, summary: &Summary
 
 /// The case as run, as TOML.
 pub fn toml_text(case: &Case) -> Result<String> {
-    toml::to_string(case).context("cannot write the case back as TOML")
+    Ok(sph_core::checkpoint::case_text(case)?)
 }

@@ -30,7 +30,12 @@ mod without {
             Ok(None)
         }
 
-        pub fn observe(&mut self, _: &dyn View) -> Result<()> {
+        /// As [`Self::create`]: there is no series to go on with.
+        pub fn resume(dir: &Path, case: &Case, text: &str, sim: &AnySimulation) -> Result<Option<Self>> {
+            Self::create(dir, case, text, sim)
+        }
+
+        pub fn observe(&mut self, _: &dyn View) -> Result<bool> {
             match *self {}
         }
 

@@ -136,9 +136,9 @@ impl AnySimulation {
         }
     }
 
-    /// Builds the scene of `case` and puts back the state of `checkpoint`, which must have been
-    /// taken from a run of the same case (overrides applied).
-    pub fn resume(case: &Case, default_name: &str, checkpoint: Checkpoint) -> Result<Self> {
+    /// Puts back the state of `checkpoint` into this simulation, just built from `case`; the
+    /// checkpoint must have been taken from a run of the same case (overrides applied).
+    pub fn resume(&mut self, case: &Case, checkpoint: Checkpoint) -> Result<()> {
         let text = case_text(case)?;
         if checkpoint.case != text {
             let differs = text
@@ -150,12 +150,10 @@ impl AnySimulation {
                 });
             return Err(Error::Checkpoint(format!("the checkpoint is of another case{differs}")));
         }
-        let mut sim = Self::new(case, default_name)?;
-        match &mut sim {
-            Self::Two(s) => s.resume(checkpoint)?,
-            Self::Three(s) => s.resume(checkpoint)?,
+        match self {
+            Self::Two(s) => s.resume(checkpoint),
+            Self::Three(s) => s.resume(checkpoint),
         }
-        Ok(sim)
     }
 }
 
