@@ -26,13 +26,15 @@ fn read(path: &Path) -> String {
 }
 
 /// Runs `case` with `set` whole into one folder and in two parts (`--max-steps k`, then
-/// `--resume`) into another; returns the two folders after comparing their summaries.
+/// `--resume`) into another; returns the two folders after comparing their summaries. The
+/// second keeps the checkpoint of step `k` as `stopped.json`.
 fn whole_and_resumed(name: &str, case: &str, set: &[&str], k: &str) -> (std::path::PathBuf, std::path::PathBuf) {
     let (whole, parts) = (tmp(&format!("{name}-whole")), tmp(&format!("{name}-parts")));
     ok(run(case, &whole, set));
     ok(run(case, &parts, &[set, &["--max-steps", k]].concat()));
     assert_eq!(summary(&parts)["steps"], k.parse::<u64>().unwrap());
-    let checkpoint = parts.join("checkpoint.json");
+    let checkpoint = parts.join("stopped.json");
+    std::fs::copy(parts.join("checkpoint.json"), &checkpoint).unwrap();
     ok(run(case, &parts, &[set, &["--resume", checkpoint.to_str().unwrap()]].concat()));
     let (a, b) = (summary(&whole), summary(&parts));
     for key in [
@@ -109,6 +111,14 @@ fn a_resumed_dam_break_goes_on_with_its_snapshots() {
     assert_eq!(a.0.len(), 5, "Step#0, 0.01, 0.02, 0.03 and the end at 0.04");
     assert_eq!(when(&a.0), when(&b.0));
     assert!(a == b, "the same positions in each snapshot, and the grid group as often");
+    // from step 300 again, into the folder where the run went on to the end
+    let stopped = parts.join("stopped.json");
+    ok(run(
+        "cases/dam_break.toml",
+        &parts,
+        &[&set[..], &["--resume", stopped.to_str().unwrap()]].concat(),
+    ));
+    assert!(series(&parts) == a, "the later snapshots are replaced");
     assert_eq!(read(&whole.join("snapshots.xmf")), read(&parts.join("snapshots.xmf")));
     for dir in [whole, parts] {
         std::fs::remove_dir_all(dir).unwrap();
