@@ -70,6 +70,22 @@ fn poiseuille_with_mirror_walls_resumes_bit_for_bit() {
 }
 
 #[test]
+fn a_three_dimensional_channel_resumes_bit_for_bit() {
+    let c = case(
+        "poiseuille.toml",
+        &[
+            ("dimension", "3"),
+            ("forces.body", "[0.16, 0.0, 0.0]"),
+            ("particles.spacing", "0.125"),
+            ("time.t_end", "0.3"),
+            ("reference.times", "[0.1, 0.3]"),
+            ("averaging.t_start", "0.2"),
+        ],
+    );
+    resumes_bit_for_bit(&c, 51);
+}
+
+#[test]
 fn dam_break_with_probe_and_walls_resumes_bit_for_bit() {
     let c = case("dam_break.toml", &[("particles.spacing", "0.005715"), ("time.t_end", "0.05")]);
     resumes_bit_for_bit(&c, 137);
