@@ -48,6 +48,7 @@ pub struct Checkpoint {
     pub(crate) averaging: Option<GridState>,
     pub(crate) profile_grid: Option<GridState>,
     pub(crate) lost: Vec<bool>,
+    pub(crate) crossings: Vec<crate::report::Crossing>,
     pub(crate) peaks: Peaks,
     pub(crate) warnings: Vec<String>,
     pub(crate) probe_samples: Vec<Sample>,

@@ -107,7 +107,7 @@ pub struct Summary {
 pub const MAX_CROSSINGS: usize = 20;
 
 /// A fluid particle found behind a wall at the end of a step.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Crossing {
     pub particle: u32,
     pub step: u64,

@@ -64,6 +64,7 @@ impl<const D: usize> Simulation<D> {
             averaging: self.s.averaging.as_ref().map(|g| g.state()),
             profile_grid: self.profile_grid.as_ref().map(|g| g.state()),
             lost: self.lost.clone(),
+            crossings: self.crossings.clone(),
             peaks: self.peaks,
             warnings: self.warnings.clone(),
             probe_samples: self.probe_samples().to_vec(),
@@ -144,6 +145,7 @@ impl<const D: usize> Simulation<D> {
         self.limited_by = known(&LIMITS, &c.limited_by, "limit")?;
         self.last_dt = c.last_dt;
         self.lost = c.lost;
+        self.crossings = c.crossings;
         self.peaks = c.peaks;
         self.warnings = c.warnings;
         Ok(())
