@@ -1,7 +1,7 @@
 //! A running scene: particles, the passes the scene needs, the integrator and the monitors.
 //!
 //! One evaluation of the rates: equation of state → mirror particles (if any) → cell grid →
-//! pair loop → Lennard-Jones repulsion (if any) → body forces (if any).
+//! pair loop → Lennard-Jones repulsion (if any) → wall backstop (if any) → body forces (if any).
 
 mod state;
 

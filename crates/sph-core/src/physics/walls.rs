@@ -181,11 +181,12 @@ impl<const D: usize> Backstop<D> {
             .with_min_len(4096)
             .for_each(|(a, x)| {
                 for w in &self.planes {
-                    let d = w.distance(x);
+                    // d no smaller than r_b/1000, so a particle on or behind the plane gets a
+                    // finite push back
+                    let d = w.distance(x).max(1e-3 * self.range);
                     if d < self.range {
-                        let s = self.range / d.max(1e-3 * self.range);
-                        let s2 = s * s;
-                        *a += w.normal * (self.strength * (s2 * s2 - s2) / d.max(1e-3 * self.range));
+                        let s2 = (self.range / d).powi(2);
+                        *a += w.normal * (self.strength * (s2 * s2 - s2) / d);
                     }
                 }
             });
