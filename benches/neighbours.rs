@@ -1,6 +1,6 @@
-//! The cell grid on Poiseuille scenes of about 1e4, 1e5 and 1e6 particles: a rebuild, and a
-//! full neighbour sweep (every particle visits its neighbours and sums 1/r²), in particles
-//! per second.
+//! The cell grid and the Verlet lists on Poiseuille scenes of about 1e4, 1e5 and 1e6
+//! particles: a rebuild of each, and a full neighbour sweep of each (every particle visits its
+//! neighbours and sums 1/r²), in particles per second.
 
 mod common;
 
@@ -8,11 +8,13 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use sph_core::domain::Domain;
 use sph_core::grid::Grid;
 use sph_core::kernel::{Kernel, Quartic};
+use sph_core::neighbours::NeighbourList;
 use sph_core::particles::Vector;
 use sph_core::scene;
 
-/// The scene's fluid and wall positions and a grid over its channel (periodic along x).
-fn setup(n: usize) -> (Vec<Vector<2>>, Grid<2>) {
+/// The scene's fluid and wall positions, a grid and Verlet lists over its channel (periodic
+/// along x).
+fn setup(n: usize) -> (Vec<Vector<2>>, Grid<2>, NeighbourList<2>) {
     let case = common::poiseuille(n, &[]);
     let sim = scene::build::<2>(&case, "bench").unwrap();
     let pos = sim.particles().pos.clone();
@@ -26,14 +28,16 @@ fn setup(n: usize) -> (Vec<Vector<2>>, Grid<2>) {
         hi: Vector::<2>::new(x_max + 0.5 * dx, y_max + 0.5 * dx),
         periodic: [true, false],
     };
-    (pos, Grid::new(domain, radius, radius + dx))
+    let skin = NeighbourList::skin_for(&domain, radius, scene::SKIN * radius);
+    let lists = NeighbourList::new(domain, radius, skin, radius + dx, pos.len());
+    (pos, Grid::new(domain, radius, radius + dx), lists)
 }
 
 fn grid(c: &mut Criterion) {
     let mut group = c.benchmark_group("grid");
     group.sample_size(10);
     for (label, n) in common::SIZES {
-        let (pos, mut grid) = setup(n);
+        let (pos, mut grid, mut lists) = setup(n);
         group.throughput(Throughput::Elements(pos.len() as u64));
         group.bench_function(BenchmarkId::new("build", label), |b| b.iter(|| grid.build(&pos)));
         grid.build(&pos);
@@ -43,6 +47,23 @@ fn grid(c: &mut Criterion) {
                     .map(|x| {
                         let mut sum = 0.0;
                         grid.for_each_neighbour(x, &pos, |_, _, r2| sum += 1.0 / (r2 + 1e-12));
+                        sum
+                    })
+                    .sum::<f64>()
+            })
+        });
+        group.bench_function(BenchmarkId::new("list_build", label), |b| {
+            b.iter(|| {
+                lists.invalidate();
+                lists.update(&pos);
+            })
+        });
+        group.bench_function(BenchmarkId::new("list_sweep", label), |b| {
+            b.iter(|| {
+                (0..pos.len())
+                    .map(|a| {
+                        let mut sum = 0.0;
+                        lists.for_each_neighbour(a, &pos, |_, _, r2| sum += 1.0 / (r2 + 1e-12));
                         sum
                     })
                     .sum::<f64>()

@@ -42,6 +42,7 @@ pub mod grid;
 pub mod integrate;
 pub mod kernel;
 pub mod monitors;
+pub mod neighbours;
 pub mod particles;
 pub mod physics;
 pub mod report;

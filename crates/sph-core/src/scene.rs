@@ -11,6 +11,7 @@ use crate::grid::Grid;
 use crate::integrate::{Limits, Tableau};
 use crate::kernel::{Kernel, Quartic};
 use crate::monitors::{EnergyBudget, Monitors};
+use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, NO_PLANE, Particles, Vector};
 use crate::physics::diffusion::{DensityDiffusion, MolteniColagrossi, NoDiffusion};
 use crate::physics::eos::Tait;
@@ -112,6 +113,10 @@ fn pair_rates<const D: usize>(
         (LaminarTerm::None, None) => with_diffusion(kernel, Inviscid, diffusion, no_slip),
     }
 }
+
+/// The Verlet lists' skin as a fraction of the kernel support: lists about 20 % longer than
+/// the neighbours they hold (2D), rebuilt once a particle has moved 5 % of the support.
+pub const SKIN: f64 = 0.1;
 
 /// Builds the simulation a case describes, in `D` dimensions.
 pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulation<D>> {
@@ -348,12 +353,20 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         c0,
     };
     let grid = Grid::new(layout.domain, radius, margin + dx);
+    // Verlet lists where a particle's neighbours are the same particles from one evaluation to
+    // the next: mirror images are made anew at each, and the extrapolated wall pressure sweeps
+    // the grid itself
+    let neighbours = (mirrors.is_none() && extrapolated.is_none()).then(|| {
+        let skin = NeighbourList::skin_for(&layout.domain, radius, SKIN * radius);
+        Box::new(NeighbourList::new(layout.domain, radius, skin, margin + dx, n_fluid))
+    });
     Ok(Simulation::new(Parts {
         name: case.name.clone().unwrap_or_else(|| default_name.to_string()),
         particles,
         n_fluid,
         domain: layout.domain,
         grid,
+        neighbours,
         eos,
         wall_suction,
         extrapolated,

@@ -1,7 +1,8 @@
 //! A running scene: particles, the passes the scene needs, the integrator and the monitors.
 //!
-//! One evaluation of the rates: equation of state → mirror particles (if any) → cell grid →
-//! pair loop → Lennard-Jones repulsion (if any) → wall backstop (if any) → body forces (if any).
+//! One evaluation of the rates: equation of state → mirror particles (if any) → cell grid (or
+//! the Verlet lists, where the scene keeps them) → pair loop → Lennard-Jones repulsion (if any)
+//! → wall backstop (if any) → body forces (if any).
 
 mod state;
 
@@ -18,6 +19,7 @@ use crate::grid::Grid;
 use crate::integrate::{Limits, Tableau};
 use crate::kernel::Quartic;
 use crate::monitors::{Monitors, Peaks, hint};
+use crate::neighbours::{NeighbourList, Neighbours};
 use crate::particles::{Kind, Particles, Vector};
 use crate::physics::eos::Tait;
 use crate::physics::rates::Rates;
@@ -41,6 +43,9 @@ pub struct Parts<const D: usize> {
     pub n_fluid: usize,
     pub domain: Domain<D>,
     pub grid: Grid<D>,
+    /// Verlet lists for the pair loop, where the scene can keep them; else the grid is swept
+    /// at each evaluation.
+    pub neighbours: Option<Box<NeighbourList<D>>>,
     pub eos: Tait,
     /// Whether wall particles may take negative pressure (and so pull fluid onto the wall).
     pub wall_suction: bool,
@@ -562,11 +567,20 @@ impl<const D: usize> Simulation<D> {
         if let Some(m) = &self.s.mirrors {
             m.rebuild(p, nr, &self.s.domain);
         }
-        self.s.grid.build(&p.pos);
+        let neighbours = match &mut self.s.neighbours {
+            Some(lists) => {
+                lists.update(&p.pos);
+                Neighbours::Lists(lists)
+            }
+            None => {
+                self.s.grid.build(&p.pos);
+                Neighbours::Cells(&self.s.grid)
+            }
+        };
         if let Some(e) = &self.s.extrapolated {
             e.apply(p, &self.s.grid, nf, nr, &eos, floor);
         }
-        self.interactions += self.s.rates.compute(p, &self.s.grid, self.s.n_fluid, &mut self.drho, &mut self.acc);
+        self.interactions += self.s.rates.compute(p, neighbours, self.s.n_fluid, &mut self.drho, &mut self.acc);
         if let Some(lj) = &self.s.lennard_jones {
             lj.apply(p, &mut self.acc, self.s.n_fluid);
         }
@@ -598,16 +612,20 @@ impl<const D: usize> Simulation<D> {
         floor
     }
 
-    /// Sorts fluid and wall particles, each group on its own, by their cell at the last build.
+    /// Sorts fluid and wall particles, each group on its own, by their cell.
     fn reorder(&mut self) {
-        let cells = self.s.grid.cell_of();
         let (nf, nr) = (self.s.n_fluid, self.n_real);
+        self.s.particles.truncate(nr);
+        self.s.grid.build(&self.s.particles.pos);
+        let cells = self.s.grid.cell_of();
         for (start, end) in [(0, nf), (nf, nr)] {
             let mut order: Vec<usize> = (start..end).collect();
             order.sort_by_key(|&i| cells[i]);
             self.s.particles.permute(start, &order);
         }
-        self.s.particles.truncate(nr);
+        if let Some(lists) = &mut self.s.neighbours {
+            lists.invalidate();
+        }
     }
 
     /// What summary.json holds now.

@@ -3,7 +3,9 @@
 use super::Pair;
 use crate::particles::Vector;
 
-/// A diffusive contribution to dρₐ/dt from the pair (a, b).
+/// A diffusive contribution to dρₐ/dt from the pair (a, b), per unit volume of b:
+/// dρₐ/dt += (m_b/ρ_b) D_ab. Each term is antisymmetric, D_ba = −D_ab, so the pair also gives
+/// dρ_b/dt −= (mₐ/ρₐ) D_ab.
 pub trait DensityDiffusion<const D: usize>: Send + Sync {
     fn names(&self) -> Vec<&'static str>;
     fn drho(&self, pair: &Pair<D>) -> f64;
@@ -52,7 +54,7 @@ impl<const D: usize> DensityDiffusion<D> for MolteniColagrossi<D> {
     #[inline(always)]
     fn drho(&self, p: &Pair<D>) -> f64 {
         let psi = p.a.rho - p.b.rho - self.hydrostatic.dot(&p.r_ab);
-        self.coef * p.b.m * p.b.inv_rho * psi * p.r_dot_grad * p.inv_r2
+        self.coef * psi * p.r_dot_grad * p.inv_r2
     }
 }
 
@@ -83,7 +85,7 @@ mod tests {
                 let rho_b = rho(xb[1]);
                 let (a, b) = (Side::new(rho(0.0), 0.0), Side::new(rho_b, rho_b * dx * dx));
                 let pair = Pair::new(r_ab, r2, k.grad_factor(r2.sqrt()), eta2(h), Vector::zeros(), a, b);
-                sum += term.drho(&pair);
+                sum += term.drho(&pair) * b.m * b.inv_rho;
             }
         }
         let expected = delta * h * c0 * 2.0;

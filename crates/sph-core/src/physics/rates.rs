@@ -4,9 +4,22 @@
 //! dvₐ/dt = −Σ_b m_b (pₐ/ρₐ² + p_b/ρ_b²) ∇ₐWₐ_b + viscosity.
 //!
 //! The paper's eq. 8 writes (v_b − vₐ), which with ∇ₐ gives the wrong sign: a converging flow
-//! must gain density. Each particle gathers from its neighbours and writes only its own rates.
-//! The loop is generic over the terms, so a scene's choice is compiled in: a term the scene
-//! leaves out ([`super::viscosity::Inviscid`], [`super::diffusion::NoDiffusion`]) costs nothing.
+//! must gain density. The loop is generic over the terms, so a scene's choice is compiled in: a
+//! term the scene leaves out ([`super::viscosity::Inviscid`], [`super::diffusion::NoDiffusion`])
+//! costs nothing.
+//!
+//! A pair (a, b) gives C = vₐ_b · ∇ₐWₐ_b (C_ba = C), the diffusion D_ab (D_ba = −D_ab) and the
+//! acceleration K_ab = −(pₐ/ρₐ² + p_b/ρ_b²) ∇ₐWₐ_b + viscosity (K_ba = −K_ab), so that
+//!
+//! dρₐ/dt += m_b (C + D_ab / ρ_b), dρ_b/dt += mₐ (C − D_ab / ρₐ),
+//! dvₐ/dt += m_b K_ab, dv_b/dt −= mₐ K_ab.
+//!
+//! With Verlet lists each pair of fluid particles is evaluated once and adds to both
+//! ([`PairRates::fluid_pairs`]); with a cell sweep (mirror scenes, whose images receive nothing)
+//! each fluid particle gathers from all its neighbours. Wall particles always gather their
+//! continuity, and a fluid particle takes its wall neighbours' terms on its own side only.
+//! Either way the summation order is fixed by the state alone: the results do not depend on
+//! the thread count.
 
 use rayon::prelude::*;
 
@@ -14,8 +27,8 @@ use super::diffusion::DensityDiffusion;
 use super::viscosity::Viscosity;
 use super::walls::NoSlip;
 use super::{Pair, Side};
-use crate::grid::Grid;
 use crate::kernel::Kernel;
+use crate::neighbours::{NeighbourList, Neighbours};
 use crate::particles::{Particles, Vector};
 
 /// Computes the rates of change of a scene's particles.
@@ -25,8 +38,15 @@ pub trait Rates<const D: usize>: Send + Sync {
 
     /// Fills `drho` for the particles `0..n_real` (fluid, then wall) and `acc` for the fluid
     /// particles `0..n_fluid`, from pressures already in `particles.p`. Returns the number of
-    /// pair evaluations.
-    fn compute(&self, particles: &Particles<D>, grid: &Grid<D>, n_fluid: usize, drho: &mut [f64], acc: &mut [Vector<D>]) -> u64;
+    /// pair evaluations (each pair counted once per particle it acts on).
+    fn compute(
+        &self,
+        particles: &Particles<D>,
+        neighbours: Neighbours<'_, D>,
+        n_fluid: usize,
+        drho: &mut [f64],
+        acc: &mut [Vector<D>],
+    ) -> u64;
 }
 
 /// The pair loop specialised for one kernel and one set of terms.
@@ -37,6 +57,76 @@ pub struct PairRates<K, V, F, N> {
     pub no_slip: N,
     /// See [`super::eta2`].
     pub eta2: f64,
+}
+
+/// The particle fields the pair terms read, as slices of one length (one bounds check per
+/// neighbour covers them all), with 1/ρ and p/ρ² computed once per particle.
+struct Fields<'a, const D: usize> {
+    particles: &'a Particles<D>,
+    pos: &'a [Vector<D>],
+    vel: &'a [Vector<D>],
+    rho: &'a [f64],
+    mass: &'a [f64],
+    inv_rho: Vec<f64>,
+    p_rho2: Vec<f64>,
+}
+
+impl<'a, const D: usize> Fields<'a, D> {
+    fn new(particles: &'a Particles<D>) -> Self {
+        let n = particles.len();
+        let rho = &particles.rho[..n];
+        let inv_rho: Vec<f64> = rho.par_iter().with_min_len(4096).map(|r| 1.0 / r).collect();
+        let p_rho2 = particles.p[..n]
+            .par_iter()
+            .zip(&inv_rho)
+            .with_min_len(4096)
+            .map(|(p, i)| p * i * i)
+            .collect();
+        Self {
+            particles,
+            pos: &particles.pos[..n],
+            vel: &particles.vel[..n],
+            rho,
+            mass: &particles.mass[..n],
+            inv_rho,
+            p_rho2,
+        }
+    }
+
+    #[inline(always)]
+    fn side(&self, b: usize) -> Side {
+        Side {
+            rho: self.rho[b],
+            inv_rho: self.inv_rho[b],
+            m: self.mass[b],
+        }
+    }
+}
+
+/// Fluid particles per block of the symmetric sum: fixed by their number alone, at least
+/// [`MIN_BLOCK`] and about a sixteenth of them, so that two threads share eight blocks each.
+fn block_size(n_fluid: usize) -> usize {
+    MIN_BLOCK.max(n_fluid.div_ceil(16))
+}
+
+const MIN_BLOCK: usize = 1024;
+
+/// The units of one phase of the symmetric sum: blocks `phase`, `phase + 2`, … each with the
+/// block after it, as (first particle, drho, acc).
+#[allow(clippy::type_complexity)]
+fn units<'s, const D: usize>(
+    drho: &'s mut [f64],
+    acc: &'s mut [Vector<D>],
+    block: usize,
+    phase: usize,
+) -> Vec<(usize, &'s mut [f64], &'s mut [Vector<D>])> {
+    let skip = (phase * block).min(drho.len());
+    drho[skip..]
+        .chunks_mut(2 * block)
+        .zip(acc[skip..].chunks_mut(2 * block))
+        .enumerate()
+        .map(|(i, (d, a))| (skip + 2 * block * i, d, a))
+        .collect()
 }
 
 impl<const D: usize, K, V, F, N> Rates<D> for PairRates<K, V, F, N>
@@ -53,70 +143,309 @@ where
         names
     }
 
-    fn compute(&self, particles: &Particles<D>, grid: &Grid<D>, n_fluid: usize, drho: &mut [f64], acc: &mut [Vector<D>]) -> u64 {
+    fn compute(
+        &self,
+        particles: &Particles<D>,
+        neighbours: Neighbours<'_, D>,
+        n_fluid: usize,
+        drho: &mut [f64],
+        acc: &mut [Vector<D>],
+    ) -> u64 {
+        let f = Fields::new(particles);
         let (drho_fluid, drho_wall) = drho.split_at_mut(n_fluid);
-        // the fields as slices of one length: one bounds check per neighbour covers them all
-        let n = particles.len();
-        let (pos, vel, rho, p, mass) = (
-            &particles.pos[..n],
-            &particles.vel[..n],
-            &particles.rho[..n],
-            &particles.p[..n],
-            &particles.mass[..n],
-        );
-        // per particle once, not per pair: 1/ρ and p/ρ²
-        let inv_rho: Vec<f64> = rho.par_iter().with_min_len(4096).map(|r| 1.0 / r).collect();
-        let p_rho2: Vec<f64> = p.par_iter().zip(&inv_rho).with_min_len(4096).map(|(p, i)| p * i * i).collect();
-        let side = |b: usize| Side {
-            rho: rho[b],
-            inv_rho: inv_rho[b],
-            m: mass[b],
+        let acc = &mut acc[..n_fluid];
+        let block = block_size(n_fluid);
+        let fluid = match neighbours {
+            // pairs reaching a block or further would write outside the two blocks of a unit
+            Neighbours::Lists(lists) if lists.span() < block || lists.pair_span(f.pos) < block => {
+                self.fluid_pairs(&f, lists, block, drho_fluid, acc)
+            }
+            _ => self.fluid_rows(&f, neighbours, drho_fluid, acc),
         };
-        let fluid: u64 = drho_fluid
-            .par_iter_mut()
-            .zip(acc[..n_fluid].par_iter_mut())
+        fluid + self.wall_rows(&f, neighbours, n_fluid, drho_wall)
+    }
+}
+
+impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
+    /// The pair (a, b) from the neighbour search's rₐ_b and r².
+    #[inline(always)]
+    fn pair<const D: usize>(&self, r_ab: Vector<D>, r2: f64, v_ab: Vector<D>, a: Side, b: Side) -> Pair<D> {
+        Pair::new(r_ab, r2, self.kernel.grad_factor(r2.sqrt()), self.eta2, v_ab, a, b)
+    }
+
+    /// C, D_ab and K_ab of the pair, with `v_visc` the relative velocity the viscous term sees
+    /// and `p_sum` = pₐ/ρₐ² + p_b/ρ_b².
+    #[inline(always)]
+    fn terms<const D: usize>(&self, pair: &Pair<D>, v_visc: &Vector<D>, p_sum: f64) -> (f64, f64, Vector<D>)
+    where
+        V: Viscosity<D>,
+        F: DensityDiffusion<D>,
+        N: NoSlip<D>,
+    {
+        let c = pair.v_ab.dot(&pair.grad);
+        let d = self.diffusion.drho(pair);
+        let k = self.viscosity.accel(pair, v_visc) - pair.grad * p_sum;
+        (c, d, k)
+    }
+
+    /// The terms of fluid particle a with neighbour b, on a's side: (dρₐ, dvₐ) contributions.
+    #[inline(always)]
+    fn one_sided<const D: usize>(&self, f: &Fields<'_, D>, a: usize, b: usize, pair: &Pair<D>) -> (f64, Vector<D>)
+    where
+        V: Viscosity<D>,
+        F: DensityDiffusion<D>,
+        N: NoSlip<D>,
+    {
+        let v_visc = self.no_slip.relative_velocity(a, b, f.particles, pair);
+        let (c, d, k) = self.terms(pair, &v_visc, f.p_rho2[a] + f.p_rho2[b]);
+        (pair.b.m * (c + pair.b.inv_rho * d), k * pair.b.m)
+    }
+
+    /// Each fluid particle gathers from all its neighbours.
+    fn fluid_rows<const D: usize>(&self, f: &Fields<'_, D>, neighbours: Neighbours<'_, D>, drho: &mut [f64], acc: &mut [Vector<D>]) -> u64
+    where
+        V: Viscosity<D>,
+        F: DensityDiffusion<D>,
+        N: NoSlip<D>,
+    {
+        drho.par_iter_mut()
+            .zip(acc.par_iter_mut())
             .enumerate()
             .with_min_len(256)
             .map(|(a, (dr, ac))| {
-                let (xa, va, side_a, pa) = (pos[a], vel[a], side(a), p_rho2[a]);
+                let (va, side_a) = (f.vel[a], f.side(a));
                 let (mut sum_rho, mut sum_acc, mut count) = (0.0, Vector::<D>::zeros(), 0u64);
-                grid.for_each_neighbour(&xa, pos, |b, r_ab, r2| {
-                    if b == a {
-                        return;
-                    }
-                    let factor = self.kernel.grad_factor(r2.sqrt());
-                    let pair = Pair::new(r_ab, r2, factor, self.eta2, va - vel[b], side_a, side(b));
-                    let m_b = pair.b.m;
-                    sum_rho += m_b * pair.v_ab.dot(&pair.grad) + self.diffusion.drho(&pair);
-                    sum_acc -= pair.grad * (m_b * (pa + p_rho2[b]));
-                    let v_visc = self.no_slip.relative_velocity(a, b, particles, &pair);
-                    sum_acc += self.viscosity.accel(&pair, &v_visc);
+                neighbours.for_each(a, f.pos, |b, r_ab, r2| {
+                    let pair = self.pair(r_ab, r2, va - f.vel[b], side_a, f.side(b));
+                    let (r, v) = self.one_sided(f, a, b, &pair);
+                    sum_rho += r;
+                    sum_acc += v;
                     count += 1;
                 });
                 *dr = sum_rho;
                 *ac = sum_acc;
                 count
             })
-            .sum();
-        let wall: u64 = drho_wall
-            .par_iter_mut()
+            .sum()
+    }
+
+    /// Each pair of fluid particles once, adding to both; wall neighbours one-sided.
+    ///
+    /// The fluid particles fall into blocks of `block` consecutive indices; the pairs (a, b),
+    /// a < b, of a block are evaluated in increasing a, then b, and no pair spans a block, so a
+    /// block writes only into itself and the next. Blocks 0, 2, 4, … run in parallel, then
+    /// blocks 1, 3, 5, …: each particle's sums are taken in an order fixed by `block`, which
+    /// depends only on the number of fluid particles.
+    fn fluid_pairs<const D: usize>(
+        &self,
+        f: &Fields<'_, D>,
+        lists: &NeighbourList<D>,
+        block: usize,
+        drho: &mut [f64],
+        acc: &mut [Vector<D>],
+    ) -> u64
+    where
+        V: Viscosity<D>,
+        F: DensityDiffusion<D>,
+        N: NoSlip<D>,
+    {
+        let n_fluid = drho.len();
+        drho.par_iter_mut().with_min_len(4096).for_each(|d| *d = 0.0);
+        acc.par_iter_mut().with_min_len(4096).for_each(|a| *a = Vector::zeros());
+        let mut count = 0;
+        for phase in 0..2 {
+            count += units(drho, acc, block, phase)
+                .into_par_iter()
+                .map(|(lo, dr, ac)| {
+                    let mut count = 0u64;
+                    for a in lo..(lo + block).min(n_fluid) {
+                        let (va, side_a) = (f.vel[a], f.side(a));
+                        let (mut sum_rho, mut sum_acc) = (dr[a - lo], ac[a - lo]);
+                        lists.for_each_above(a, f.pos, |b, r_ab, r2| {
+                            let side_b = f.side(b);
+                            let pair = self.pair(r_ab, r2, va - f.vel[b], side_a, side_b);
+                            if b < n_fluid {
+                                let (c, d, k) = self.terms(&pair, &pair.v_ab, f.p_rho2[a] + f.p_rho2[b]);
+                                sum_rho += side_b.m * (c + side_b.inv_rho * d);
+                                sum_acc += k * side_b.m;
+                                dr[b - lo] += side_a.m * (c - side_a.inv_rho * d);
+                                ac[b - lo] -= k * side_a.m;
+                                count += 2;
+                            } else {
+                                let (r, v) = self.one_sided(f, a, b, &pair);
+                                sum_rho += r;
+                                sum_acc += v;
+                                count += 1;
+                            }
+                        });
+                        dr[a - lo] = sum_rho;
+                        ac[a - lo] = sum_acc;
+                    }
+                    count
+                })
+                .sum::<u64>();
+        }
+        count
+    }
+
+    /// Each wall particle gathers its continuity from all its neighbours.
+    fn wall_rows<const D: usize>(&self, f: &Fields<'_, D>, neighbours: Neighbours<'_, D>, n_fluid: usize, drho: &mut [f64]) -> u64
+    where
+        V: Viscosity<D>,
+        F: DensityDiffusion<D>,
+        N: NoSlip<D>,
+    {
+        drho.par_iter_mut()
             .enumerate()
             .with_min_len(256)
             .map(|(w, dr)| {
                 let a = n_fluid + w;
-                let (xa, va) = (pos[a], vel[a]);
+                let va = f.vel[a];
                 let (mut sum, mut count) = (0.0, 0u64);
-                grid.for_each_neighbour(&xa, pos, |b, r_ab, r2| {
-                    if b != a {
-                        let grad = r_ab * self.kernel.grad_factor(r2.sqrt());
-                        sum += mass[b] * (va - vel[b]).dot(&grad);
-                        count += 1;
-                    }
+                neighbours.for_each(a, f.pos, |b, r_ab, r2| {
+                    let grad = r_ab * self.kernel.grad_factor(r2.sqrt());
+                    sum += f.mass[b] * (va - f.vel[b]).dot(&grad);
+                    count += 1;
                 });
                 *dr = sum;
                 count
             })
-            .sum();
-        fluid + wall
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::Domain;
+    use crate::grid::Grid;
+    use crate::kernel::Quartic;
+    use crate::particles::{Kind, NO_PLANE};
+    use crate::physics::diffusion::MolteniColagrossi;
+    use crate::physics::viscosity::{Artificial, MorrisViscosity};
+    use crate::physics::walls::WallVelocity;
+
+    const DX: f64 = 0.01;
+
+    /// A jittered lattice of `side`² fluid particles in rows (so that neighbours lie within a
+    /// few rows of each other in index; with `split_rows`, the even rows first, then the odd
+    /// ones) over three rows of wall particles, with varied fields.
+    fn scene(side: usize, split_rows: bool) -> (Particles<2>, usize, Domain<2>) {
+        let mut s: u64 = 42;
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut fluid = Vec::new();
+        for j in 0..side {
+            for i in 0..side {
+                let x = Vector::<2>::new((i as f64 + 0.5 + 0.3 * next()) * DX, (j as f64 + 0.5 + 0.3 * next()) * DX);
+                let v = Vector::<2>::new((7.0 * x[1]).sin() + 0.1 * next(), 0.3 * (5.0 * x[0]).cos());
+                fluid.push((j % 2 == 1 && split_rows, x, v, 1000.0 + 5.0 * next()));
+            }
+        }
+        fluid.sort_by_key(|f| f.0);
+        let mut p = Particles::<2>::default();
+        for (_, x, v, rho) in fluid {
+            p.push(Kind::Fluid, x, v, rho, 1000.0 * DX * DX, NO_PLANE);
+        }
+        let n_fluid = p.len();
+        for j in 0..3 {
+            for i in 0..side {
+                let x = Vector::<2>::new((i as f64 + 0.5) * DX, -(j as f64 + 0.5) * DX);
+                p.push(Kind::Wall, x, Vector::zeros(), 1000.0 + 2.0 * next(), 1000.0 * DX * DX, 0);
+            }
+        }
+        p.p = p.rho.iter().map(|r| 400.0 * (r - 1000.0) + 50.0).collect();
+        let length = side as f64 * DX;
+        let domain = Domain {
+            lo: Vector::<2>::zeros(),
+            hi: Vector::<2>::new(length, length),
+            periodic: [false; 2],
+        };
+        (p, n_fluid, domain)
+    }
+
+    type Dam = PairRates<Quartic<2>, (MorrisViscosity, Artificial), MolteniColagrossi<2>, WallVelocity>;
+
+    fn rates() -> Dam {
+        let h = 1.2 * DX;
+        PairRates {
+            kernel: Quartic::new(h),
+            viscosity: (MorrisViscosity::new(1e-3), Artificial::new(0.05, 20.0, h)),
+            diffusion: MolteniColagrossi::new(0.1, h, 20.0, 1000.0, Vector::<2>::new(0.0, -9.81)),
+            no_slip: WallVelocity,
+            eta2: crate::physics::eta2(h),
+        }
+    }
+
+    /// The largest index distance of two fluid neighbours, over the block size.
+    fn reach(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> f64 {
+        let radius = rates().kernel.radius();
+        let mut lists = NeighbourList::new(domain, radius, 0.1 * radius, radius, n_fluid);
+        lists.update(&p.pos);
+        lists.pair_span(&p.pos) as f64 / block_size(n_fluid) as f64
+    }
+
+    /// drho, acc and the count from the Verlet lists and from a cell sweep.
+    fn both(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> [(Vec<f64>, Vec<Vector<2>>, u64); 2] {
+        let r = rates();
+        let radius = r.kernel.radius();
+        let mut lists = NeighbourList::new(domain, radius, 0.1 * radius, radius, n_fluid);
+        lists.update(&p.pos);
+        let mut grid = Grid::new(domain, radius, radius);
+        grid.build(&p.pos);
+        [Neighbours::Lists(&lists), Neighbours::Cells(&grid)].map(|n| {
+            let (mut drho, mut acc) = (vec![0.0; p.len()], vec![Vector::zeros(); n_fluid]);
+            let count = r.compute(p, n, n_fluid, &mut drho, &mut acc);
+            (drho, acc, count)
+        })
+    }
+
+    fn assert_close(lists: &(Vec<f64>, Vec<Vector<2>>, u64), cells: &(Vec<f64>, Vec<Vector<2>>, u64)) {
+        assert_eq!(lists.2, cells.2, "pair count");
+        let scale_rho = cells.0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let scale_acc = cells.1.iter().fold(0.0f64, |m, x| m.max(x.norm()));
+        for (i, (a, b)) in lists.0.iter().zip(&cells.0).enumerate() {
+            assert!((a - b).abs() <= 1e-12 * scale_rho, "drho of {i}: {a} vs {b}");
+        }
+        for (i, (a, b)) in lists.1.iter().zip(&cells.1).enumerate() {
+            assert!((a - b).norm() <= 1e-12 * scale_acc, "acc of {i}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn pairs_evaluated_once_match_the_gather() {
+        // 14400 fluid particles: 15 blocks of 1024, pairs reach about 360 indices
+        let (p, n_fluid, domain) = scene(120, false);
+        assert!(block_size(n_fluid) < n_fluid / 4);
+        assert!(reach(&p, n_fluid, domain) < 0.5);
+        let [lists, cells] = both(&p, n_fluid, domain);
+        assert_close(&lists, &cells);
+    }
+
+    #[test]
+    fn pairs_that_span_a_block_fall_back_to_the_gather() {
+        // neighbouring rows half the particles apart in index
+        let (p, n_fluid, domain) = scene(120, true);
+        assert!(reach(&p, n_fluid, domain) > 1.0);
+        let [lists, cells] = both(&p, n_fluid, domain);
+        assert_close(&lists, &cells);
+    }
+
+    #[test]
+    fn pairs_evaluated_once_give_the_same_bits_on_any_thread_count() {
+        let (p, n_fluid, domain) = scene(100, false);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| both(&p, n_fluid, domain)[0].clone())
+        };
+        let one = run(1);
+        for threads in [2, 3] {
+            let other = run(threads);
+            assert_eq!(one.2, other.2);
+            assert!(one.0.iter().zip(&other.0).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert!(one.1.iter().zip(&other.1).all(|(a, b)| a == b));
+        }
     }
 }

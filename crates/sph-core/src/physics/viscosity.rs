@@ -4,8 +4,9 @@ use super::{Pair, eta2};
 use crate::kernel::Kernel;
 use crate::particles::Vector;
 
-/// A viscous contribution to dvₐ/dt from the pair (a, b). `v_ab` may be the wall-corrected
-/// relative velocity (see [`super::walls::NoSlip`]).
+/// A viscous contribution to dvₐ/dt from the pair (a, b), per unit mass of b: dvₐ/dt += m_b K_ab.
+/// Each term is antisymmetric, K_ba = −K_ab, so the pair also gives dv_b/dt −= mₐ K_ab.
+/// `v_ab` may be the wall-corrected relative velocity (see [`super::walls::NoSlip`]).
 pub trait Viscosity<const D: usize>: Send + Sync {
     /// Names of the terms, as listed in summary.json's `passes`.
     fn names(&self) -> Vec<&'static str>;
@@ -80,7 +81,7 @@ impl<const D: usize> Viscosity<D> for Laminar {
     }
     #[inline(always)]
     fn accel(&self, p: &Pair<D>, v_ab: &Vector<D>) -> Vector<D> {
-        p.grad * (p.b.m * self.coef / (p.a.rho + p.b.rho) * v_ab.dot(&p.r_ab) * p.inv_r2)
+        p.grad * (self.coef / (p.a.rho + p.b.rho) * v_ab.dot(&p.r_ab) * p.inv_r2)
     }
 }
 
@@ -104,7 +105,7 @@ impl<const D: usize> Viscosity<D> for MorrisViscosity {
     #[inline(always)]
     fn accel(&self, p: &Pair<D>, v_ab: &Vector<D>) -> Vector<D> {
         // (ρₐ + ρ_b) / (ρₐ ρ_b) = 1/ρₐ + 1/ρ_b
-        v_ab * (p.b.m * self.nu * (p.a.inv_rho + p.b.inv_rho) * p.r_dot_grad * p.inv_r2)
+        v_ab * (self.nu * (p.a.inv_rho + p.b.inv_rho) * p.r_dot_grad * p.inv_r2)
     }
 }
 
@@ -136,7 +137,7 @@ impl<const D: usize> Viscosity<D> for Artificial {
         if vr >= 0.0 {
             return Vector::zeros();
         }
-        p.grad * (p.b.m * self.coef * vr * p.inv_r2 / (p.a.rho + p.b.rho))
+        p.grad * (self.coef * vr * p.inv_r2 / (p.a.rho + p.b.rho))
     }
 }
 
@@ -186,7 +187,7 @@ mod tests {
             }
             let side = Side::new(rho, m);
             let pair = Pair::new(r_ab, r2, k.grad_factor(r2.sqrt()), eta2(k.h()), field(&xa) - field(&xb), side, side);
-            acc += term.accel(&pair, &pair.v_ab);
+            acc += term.accel(&pair, &pair.v_ab) * m;
         }
         acc[0] / (2.0 * nu)
     }

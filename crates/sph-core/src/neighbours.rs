@@ -1,0 +1,355 @@
+//! Verlet neighbour lists: each particle's neighbours within the kernel support plus a skin,
+//! found with a cell grid and kept over several evaluations of the rates.
+//!
+//! A list built at positions y stays valid at positions x while every particle lies within
+//! half the skin s of where it was, |xₐ − yₐ| ≤ s/2: two particles within the support R now
+//! were within R + s then. So the grid sweep, which tests about three times as many candidates
+//! as it finds, runs only when a particle has moved s/2, and each evaluation tests only the
+//! candidates of its list.
+//!
+//! Each list is sorted by particle index. The pair loop therefore sums each particle's terms in
+//! the same order whenever the list was built: the results depend neither on the thread count
+//! nor on the rebuild schedule, and a run resumed from a checkpoint (which starts with a fresh
+//! list) matches an uninterrupted one bit for bit.
+
+use rayon::prelude::*;
+
+use crate::domain::Domain;
+use crate::grid::Grid;
+use crate::particles::Vector;
+
+/// Particles per rayon task of a build.
+const CHUNK: usize = 2048;
+
+/// What a build task finds for its particles: per particle (entries below it, entries), the
+/// entries, and the largest span among them.
+type Rows = (Vec<(usize, usize)>, Vec<u32>, usize);
+
+/// The neighbour lists of a set of particles, in compressed rows.
+#[derive(Clone, Debug)]
+pub struct NeighbourList<const D: usize> {
+    /// Cells of the support plus the skin.
+    grid: Grid<D>,
+    domain: Domain<D>,
+    radius2: f64,
+    /// (s/2)².
+    half_skin2: f64,
+    /// `starts[a]..starts[a + 1]` indexes `entries` for particle `a`, `after[a]..starts[a + 1]`
+    /// the entries above `a`.
+    starts: Vec<usize>,
+    after: Vec<usize>,
+    entries: Vec<u32>,
+    /// Particles from this index on are left out of [`Self::span`].
+    split: usize,
+    span: usize,
+    /// The positions at the last build (empty before the first, or after [`Self::invalidate`]).
+    built_at: Vec<Vector<D>>,
+    builds: u64,
+}
+
+impl<const D: usize> NeighbourList<D> {
+    /// Lists for neighbours within `radius` with a `skin`, over `domain` widened by `margin`
+    /// along its non-periodic axes. Periodic axes must be at least 2 (radius + skin) long.
+    /// [`Self::span`] looks at the particles below `split` only.
+    pub fn new(domain: Domain<D>, radius: f64, skin: f64, margin: f64, split: usize) -> Self {
+        Self {
+            grid: Grid::new(domain, radius + skin, margin),
+            domain,
+            radius2: radius * radius,
+            half_skin2: 0.25 * skin * skin,
+            starts: Vec::new(),
+            after: Vec::new(),
+            entries: Vec::new(),
+            split,
+            span: 0,
+            built_at: Vec::new(),
+            builds: 0,
+        }
+    }
+
+    /// The largest skin for `radius` on `domain`: `skin` unless a periodic axis is shorter than
+    /// 2 (radius + skin), where the list would hold two images of one particle.
+    pub fn skin_for(domain: &Domain<D>, radius: f64, skin: f64) -> f64 {
+        (0..D)
+            .filter(|&k| domain.periodic[k])
+            .map(|k| 0.5 * (domain.hi[k] - domain.lo[k]) - radius)
+            .fold(skin, f64::min)
+            .max(0.0)
+    }
+
+    /// Forgets the lists (after the particles are renumbered): the next update rebuilds them.
+    pub fn invalidate(&mut self) {
+        self.built_at.clear();
+    }
+
+    /// How many times the lists have been built.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// Rebuilds the lists unless they are valid for the particles at `pos`.
+    pub fn update(&mut self, pos: &[Vector<D>]) {
+        let half_skin2 = self.half_skin2;
+        let domain = &self.domain;
+        let valid = self.built_at.len() == pos.len()
+            && pos
+                .par_iter()
+                .zip(&self.built_at)
+                .with_min_len(8192)
+                .all(|(x, y)| domain.displacement(x, y).norm_squared() <= half_skin2);
+        if !valid {
+            self.build(pos);
+        }
+    }
+
+    /// Finds every particle's candidates within the support plus the skin, sorted by index.
+    fn build(&mut self, pos: &[Vector<D>]) {
+        self.grid.build(pos);
+        let grid = &self.grid;
+        let split = self.split;
+        let chunks: Vec<Rows> = pos
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(c, xs)| {
+                let mut counts = Vec::with_capacity(xs.len());
+                let mut flat = Vec::new();
+                let mut span = 0;
+                for (i, x) in xs.iter().enumerate() {
+                    let a = c * CHUNK + i;
+                    let start = flat.len();
+                    grid.for_each_neighbour(x, pos, |b, _, _| {
+                        if b != a {
+                            flat.push(b as u32);
+                        }
+                    });
+                    let row = &mut flat[start..];
+                    row.sort_unstable();
+                    let below = row.partition_point(|&b| (b as usize) < a);
+                    if a < split {
+                        let last = row.partition_point(|&b| (b as usize) < split);
+                        if last > below {
+                            span = span.max(row[last - 1] as usize - a);
+                        }
+                    }
+                    counts.push((below, row.len()));
+                }
+                (counts, flat, span)
+            })
+            .collect();
+        self.starts.clear();
+        self.starts.push(0);
+        self.after.clear();
+        self.entries.clear();
+        self.span = 0;
+        let mut total = 0;
+        for (counts, flat, span) in &chunks {
+            for &(below, len) in counts {
+                self.after.push(total + below);
+                total += len;
+                self.starts.push(total);
+            }
+            self.entries.extend_from_slice(flat);
+            self.span = self.span.max(*span);
+        }
+        self.built_at.clear();
+        self.built_at.extend_from_slice(pos);
+        self.builds += 1;
+    }
+
+    /// The largest b − a over the candidate pairs a < b < split: a bound on that of the pairs
+    /// within the support.
+    pub fn span(&self) -> usize {
+        self.span
+    }
+
+    /// The largest b − a over the pairs a < b < split within the support, at `pos`.
+    pub fn pair_span(&self, pos: &[Vector<D>]) -> usize {
+        (0..self.split.min(self.after.len()))
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|a| {
+                let mut span = 0;
+                self.for_each_above(a, pos, |b, _, _| {
+                    if b < self.split {
+                        span = b - a;
+                    }
+                });
+                span
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Calls `f(b, xₐ − x_b, |xₐ − x_b|²)` for every particle `b ≠ a` within the support of
+    /// particle `a`, in increasing `b`; xₐ − x_b is taken to the nearest image along periodic
+    /// axes. The lists must be up to date for `pos` ([`Self::update`]).
+    #[inline]
+    pub fn for_each_neighbour<F: FnMut(usize, Vector<D>, f64)>(&self, a: usize, pos: &[Vector<D>], f: F) {
+        self.visit(a, self.starts[a], pos, f);
+    }
+
+    /// As [`Self::for_each_neighbour`], for the neighbours `b > a` only.
+    #[inline]
+    pub fn for_each_above<F: FnMut(usize, Vector<D>, f64)>(&self, a: usize, pos: &[Vector<D>], f: F) {
+        self.visit(a, self.after[a], pos, f);
+    }
+
+    /// `f` for the entries of `a`'s list from `first` on that lie within the support.
+    #[inline(always)]
+    fn visit<F: FnMut(usize, Vector<D>, f64)>(&self, a: usize, first: usize, pos: &[Vector<D>], mut f: F) {
+        let xa = pos[a];
+        for &b in &self.entries[first..self.starts[a + 1]] {
+            let b = b as usize;
+            let d = self.domain.displacement(&xa, &pos[b]);
+            let r2 = d.norm_squared();
+            if r2 < self.radius2 {
+                f(b, d, r2);
+            }
+        }
+    }
+}
+
+/// Where the pair loop finds each particle's neighbours: a sweep of the cell grid, built for
+/// this evaluation, or the Verlet lists.
+#[derive(Clone, Copy, Debug)]
+pub enum Neighbours<'a, const D: usize> {
+    Cells(&'a Grid<D>),
+    Lists(&'a NeighbourList<D>),
+}
+
+impl<const D: usize> Neighbours<'_, D> {
+    /// Calls `f(b, xₐ − x_b, |xₐ − x_b|²)` for every particle `b ≠ a` within the support of
+    /// particle `a` (nearest image along periodic axes).
+    #[inline(always)]
+    pub fn for_each<F: FnMut(usize, Vector<D>, f64)>(self, a: usize, pos: &[Vector<D>], mut f: F) {
+        match self {
+            Neighbours::Cells(grid) => grid.for_each_neighbour(&pos[a], pos, |b, d, r2| {
+                if b != a {
+                    f(b, d, r2)
+                }
+            }),
+            Neighbours::Lists(lists) => lists.for_each_neighbour(a, pos, f),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reproducible scatter of points in the box (a linear congruential generator).
+    fn scatter<const D: usize>(n: usize, domain: &Domain<D>, seed: u64) -> Vec<Vector<D>> {
+        let mut s = seed;
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|_| Vector::<D>::from_fn(|k, _| domain.lo[k] + next() * (domain.hi[k] - domain.lo[k])))
+            .collect()
+    }
+
+    fn found<const D: usize>(n: Neighbours<'_, D>, a: usize, pos: &[Vector<D>]) -> Vec<(usize, Vector<D>)> {
+        let mut v = Vec::new();
+        n.for_each(a, pos, |b, d, r2| {
+            assert!((d.norm_squared() - r2).abs() < 1e-12);
+            v.push((b, d));
+        });
+        v
+    }
+
+    /// The lists find what a fresh grid sweep finds, in increasing index, while the particles
+    /// drift by up to half the skin, and are rebuilt only once a particle has moved further.
+    fn check<const D: usize>(domain: Domain<D>, radius: f64, skin: f64, n: usize) {
+        let mut pos = scatter(n, &domain, 7);
+        let drift = scatter(n, &domain, 99);
+        let mut lists = NeighbourList::new(domain, radius, skin, radius, n);
+        let mut grid = Grid::new(domain, radius, radius);
+        let x0 = pos.clone();
+        for step in 0..6 {
+            // each step moves every particle by at most 0.2 skin from x0 along each axis
+            for (i, x) in pos.iter_mut().enumerate() {
+                let mut y = x0[i];
+                for k in 0..D {
+                    let u = (drift[i][k] - domain.lo[k]) / (domain.hi[k] - domain.lo[k]) - 0.5;
+                    y[k] += 0.4 * skin * u * step as f64 / D as f64;
+                }
+                domain.wrap(&mut y);
+                *x = y;
+            }
+            lists.update(&pos);
+            grid.build(&pos);
+            for a in 0..n {
+                let mut want = found(Neighbours::Cells(&grid), a, &pos);
+                want.sort_by_key(|&(b, _)| b);
+                let got = found(Neighbours::Lists(&lists), a, &pos);
+                assert_eq!(got.len(), want.len(), "step {step}, particle {a}");
+                for ((b, d), (c, e)) in got.iter().zip(&want) {
+                    assert_eq!(b, c);
+                    assert!((d - e).norm() < 1e-12);
+                }
+            }
+            // the largest displacement so far is at most 0.2 skin · step / √D ≤ skin / 2
+            if step <= 2 {
+                assert_eq!(lists.builds(), 1, "step {step}: rebuilt while still valid");
+            }
+        }
+        assert!(lists.builds() > 1, "a drift past half the skin rebuilds the lists");
+    }
+
+    #[test]
+    fn lists_match_a_fresh_sweep_without_wrap() {
+        let d = Domain {
+            lo: Vector::<2>::new(0.0, 0.0),
+            hi: Vector::<2>::new(1.0, 0.7),
+            periodic: [false; 2],
+        };
+        check(d, 0.09, 0.02, 900);
+    }
+
+    #[test]
+    fn lists_match_a_fresh_sweep_with_wrap_in_3d() {
+        let d = Domain {
+            lo: Vector::<3>::zeros(),
+            hi: Vector::<3>::new(1.0, 0.6, 0.8),
+            periodic: [true, false, true],
+        };
+        check(d, 0.15, 0.03, 800);
+    }
+
+    #[test]
+    fn skin_shrinks_to_fit_a_short_periodic_axis() {
+        let d = Domain {
+            lo: Vector::<2>::zeros(),
+            hi: Vector::<2>::new(0.5, 1.0),
+            periodic: [true, false],
+        };
+        assert_eq!(NeighbourList::skin_for(&d, 0.2, 0.03), 0.03);
+        assert!((NeighbourList::skin_for(&d, 0.24, 0.03) - 0.01).abs() < 1e-12);
+        assert_eq!(NeighbourList::skin_for(&d, 0.25, 0.03), 0.0);
+    }
+
+    #[test]
+    fn renumbering_needs_a_rebuild() {
+        let d = Domain {
+            lo: Vector::<2>::zeros(),
+            hi: Vector::<2>::new(1.0, 1.0),
+            periodic: [true, true],
+        };
+        let mut pos = scatter(500, &d, 3);
+        let mut lists = NeighbourList::new(d, 0.1, 0.01, 0.0, 500);
+        lists.update(&pos);
+        lists.update(&pos);
+        assert_eq!(lists.builds(), 1);
+        pos.reverse();
+        lists.invalidate();
+        lists.update(&pos);
+        assert_eq!(lists.builds(), 2);
+        let mut grid = Grid::new(d, 0.1, 0.0);
+        grid.build(&pos);
+        let mut want = found(Neighbours::Cells(&grid), 0, &pos);
+        want.sort_by_key(|&(b, _)| b);
+        let got: Vec<usize> = found(Neighbours::Lists(&lists), 0, &pos).iter().map(|e| e.0).collect();
+        assert_eq!(got, want.iter().map(|e| e.0).collect::<Vec<_>>());
+    }
+}
