@@ -2,21 +2,17 @@
 //! against the case's reference beside the wall time it took, the observed order of
 //! convergence, and a log-log plot of error against wall time.
 //!
-//! The runs are plain [`AnySimulation`] runs; the errors are those the core reports in the
-//! summary: `errors` (`l2_rel` per reference time, column `l2_rel_t<time>`) and, where the
-//! case has an experimental reference, `reference_errors` (`rms` per measure, column
-//! `rms_<name>`). The observed order p is the least-squares slope of ln e against ln Δx (or
-//! ln dt), e ∝ Δx^p.
+//! The study itself (runs, error columns, orders, convergence.csv and convergence.json) is
+//! [`sph_core::convergence`]; this adds the arguments, the progress lines and the plot.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
-use serde_json::{Value, json};
-use sph_core::AnySimulation;
+use anyhow::{Context, Result};
+use sph_core::config::case_name;
+use sph_core::convergence::{Row, Study, StudyError, compare_groups, run_study};
 
 use crate::chart::{self, Axes, Curve, Mark};
-use crate::{load_case, stem};
+use crate::parse_set;
 
 #[derive(clap::Args)]
 #[command(after_help = "\
@@ -51,204 +47,6 @@ pub struct Args {
     /// Print nothing but errors.
     #[arg(long)]
     quiet: bool,
-}
-
-/// One run of the study.
-struct Row {
-    group: String,
-    spacing: f64,
-    dt: Option<f64>,
-    particles: usize,
-    steps: u64,
-    wall_seconds: f64,
-    status: String,
-    /// (column, error) in the order the summary lists them.
-    errors: Vec<(String, f64)>,
-}
-
-/// An observed order of convergence.
-struct Order {
-    group: String,
-    column: String,
-    /// "spacing" or "dt".
-    over: &'static str,
-    /// The value of the other parameter (dt, or spacing), if fixed.
-    at: Option<f64>,
-    order: f64,
-    runs: usize,
-}
-
-/// Splits `a,b,c` at commas outside brackets, braces and quotes.
-fn split_values(s: &str) -> Vec<String> {
-    let (mut out, mut cur, mut depth, mut quote) = (Vec::new(), String::new(), 0i32, None);
-    for ch in s.chars() {
-        match (ch, quote) {
-            ('"' | '\'', None) => quote = Some(ch),
-            (c, Some(q)) if c == q => quote = None,
-            ('[' | '{', None) => depth += 1,
-            (']' | '}', None) => depth -= 1,
-            (',', None) if depth == 0 => {
-                out.push(cur.trim().to_string());
-                cur.clear();
-                continue;
-            }
-            _ => {}
-        }
-        cur.push(ch);
-    }
-    out.push(cur.trim().to_string());
-    out
-}
-
-/// The error columns of a summary: `l2_rel_t<time>` per reference time, `rms_<name>` per
-/// experimental measure (read from the JSON, so either kind may be absent).
-fn error_columns(summary: &Value) -> Vec<(String, f64)> {
-    let list = |key: &str| summary.get(key).and_then(Value::as_array).cloned().unwrap_or_default();
-    let mut out = Vec::new();
-    for e in list("errors") {
-        if let (Some(t), Some(v)) = (e["time"].as_f64(), e["l2_rel"].as_f64()) {
-            out.push((format!("l2_rel_t{t}"), v));
-        }
-    }
-    for e in list("reference_errors") {
-        if let (Some(name), Some(v)) = (e["name"].as_str(), e["rms"].as_f64()) {
-            out.push((format!("rms_{name}"), v));
-        }
-    }
-    out
-}
-
-/// Whether the case builds at spacing `dx` (its geometry holds a whole number of spacings).
-fn builds(args: &Args, extra: &[String], dx: f64) -> bool {
-    let mut set = args.set.clone();
-    set.extend_from_slice(extra);
-    set.push(format!("particles.spacing={dx}"));
-    load_case(&args.case, &set).is_ok_and(|case| AnySimulation::new(&case, "probe").is_ok())
-}
-
-/// The default ladder, coarsest first: f₂·Δx₀, f₁·Δx₀, Δx₀ (see the command's help).
-fn default_spacings(args: &Args, extra: &[String]) -> Result<Vec<f64>> {
-    let dx0 = load_case(&args.case, &args.set)?.particles.spacing;
-    let first = (2..=16).find(|&f| builds(args, extra, f as f64 * dx0));
-    let second = first.and_then(|f1| (2 * f1..=8 * f1).find(|&f| builds(args, extra, f as f64 * dx0)));
-    match (first, second) {
-        (Some(f1), Some(f2)) => Ok(vec![f2 as f64 * dx0, f1 as f64 * dx0, dx0]),
-        _ => bail!(
-            "{}: no coarser spacings found that the geometry holds a whole number of times; give --spacings",
-            args.case.display()
-        ),
-    }
-}
-
-/// Least-squares slope of ln y against ln x over the points with x, y > 0.
-fn log_slope(points: &[(f64, f64)]) -> Option<f64> {
-    let pts: Vec<(f64, f64)> = points
-        .iter()
-        .filter(|(x, y)| *x > 0.0 && *y > 0.0 && y.is_finite())
-        .map(|(x, y)| (x.ln(), y.ln()))
-        .collect();
-    let n = pts.len() as f64;
-    let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    (pts.len() >= 2 && sxx > 0.0).then(|| pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / sxx)
-}
-
-/// The observed orders: over spacing at each (group, dt), and over dt at each (group, spacing).
-fn orders(rows: &[Row], columns: &[String]) -> Vec<Order> {
-    let mut out = Vec::new();
-    let mut groups: Vec<&str> = rows.iter().map(|r| r.group.as_str()).collect();
-    groups.dedup();
-    for group in groups {
-        let mine: Vec<&Row> = rows.iter().filter(|r| r.group == group && r.status == "ok").collect();
-        for column in columns {
-            let value = |r: &Row| r.errors.iter().find(|(c, _)| c == column).map(|e| e.1);
-            let mut fit = |over: &'static str, at: Option<f64>, pts: Vec<(f64, f64)>| {
-                if let Some(order) = log_slope(&pts) {
-                    out.push(Order {
-                        group: group.to_string(),
-                        column: column.clone(),
-                        over,
-                        at,
-                        order,
-                        runs: pts.len(),
-                    });
-                }
-            };
-            let mut dts: Vec<Option<f64>> = mine.iter().map(|r| r.dt).collect();
-            dts.dedup();
-            for dt in dts {
-                fit(
-                    "spacing",
-                    dt,
-                    mine.iter()
-                        .filter(|r| r.dt == dt)
-                        .filter_map(|r| Some((r.spacing, value(r)?)))
-                        .collect(),
-                );
-            }
-            let mut spacings: Vec<f64> = mine.iter().filter(|r| r.dt.is_some()).map(|r| r.spacing).collect();
-            spacings.sort_by(f64::total_cmp);
-            spacings.dedup();
-            for dx in spacings {
-                let pts = mine
-                    .iter()
-                    .filter(|r| r.spacing == dx)
-                    .filter_map(|r| Some((r.dt?, value(r)?)))
-                    .collect();
-                fit("dt", Some(dx), pts);
-            }
-        }
-    }
-    out
-}
-
-fn write_csv(path: &Path, rows: &[Row], columns: &[String]) -> Result<()> {
-    let mut csv = format!("group,spacing,dt,particles,steps,wall_seconds,status,{}\n", columns.join(","));
-    for r in rows {
-        let dt = r.dt.map_or_else(|| "adaptive".to_string(), |d| format!("{d:e}"));
-        write!(
-            csv,
-            "\"{}\",{:e},{dt},{},{},{:.6},{}",
-            r.group.replace('"', "\"\""),
-            r.spacing,
-            r.particles,
-            r.steps,
-            r.wall_seconds,
-            r.status
-        )?;
-        for c in columns {
-            let v = r
-                .errors
-                .iter()
-                .find(|(name, _)| name == c)
-                .map_or(String::new(), |e| format!("{:.6e}", e.1));
-            write!(csv, ",{v}")?;
-        }
-        csv.push('\n');
-    }
-    std::fs::write(path, csv).with_context(|| format!("{}: cannot write", path.display()))
-}
-
-fn write_json(path: &Path, case: &Path, rows: &[Row], orders: &[Order]) -> Result<()> {
-    let runs: Vec<Value> = rows
-        .iter()
-        .map(|r| {
-            let mut row = json!({
-                "group": r.group, "spacing": r.spacing, "dt": r.dt, "particles": r.particles,
-                "steps": r.steps, "wall_seconds": r.wall_seconds, "status": r.status,
-            });
-            for (c, v) in &r.errors {
-                row[c] = json!(v);
-            }
-            row
-        })
-        .collect();
-    let orders: Vec<Value> = orders
-        .iter()
-        .map(|o| json!({"group": o.group, "column": o.column, "over": o.over, "at": o.at, "order": o.order, "runs": o.runs}))
-        .collect();
-    let doc = json!({"case": case.display().to_string(), "runs": runs, "orders": orders});
-    std::fs::write(path, serde_json::to_string_pretty(&doc)?).with_context(|| format!("{}: cannot write", path.display()))
 }
 
 /// Error (the last column) against wall time, log-log, one curve per group and time step;
@@ -296,100 +94,47 @@ fn plot(path: &Path, rows: &[Row], column: &str) -> Result<()> {
 
 /// Runs the study; false if any run went unstable.
 pub fn run(args: Args) -> Result<bool> {
-    let name = stem(&args.case);
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| Path::new("out").join(format!("{name}_convergence")));
+        .unwrap_or_else(|| Path::new("out").join(format!("{}_convergence", case_name(&args.case))));
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the output folder", out.display()))?;
-    let groups: Vec<(String, Vec<String>)> = match &args.compare {
-        None => vec![(name.clone(), Vec::new())],
-        Some(spec) => {
-            let Some((key, values)) = spec.split_once('=') else {
-                bail!("--compare {spec}: expected KEY=V1,V2,...");
-            };
-            split_values(values)
-                .into_iter()
-                .map(|v| (format!("{key}={v}"), vec![format!("{key}={v}")]))
-                .collect()
-        }
+    let groups = match &args.compare {
+        None => Vec::new(),
+        Some(spec) => compare_groups(spec).with_context(|| format!("--compare {spec}: expected KEY=V1,V2,..."))?,
     };
-    let dts: Vec<Option<f64>> = if args.dts.is_empty() {
-        vec![None]
-    } else {
-        args.dts.iter().map(|&d| Some(d)).collect()
+    let named = |e: StudyError| match e {
+        StudyError::NoLadder => anyhow::anyhow!("{}: {e}; give --spacings", args.case.display()),
+        e => anyhow::anyhow!("{}: {e}", args.case.display()),
     };
-    let mut rows = Vec::new();
-    for (group, extra) in &groups {
-        let spacings = if args.spacings.is_empty() {
-            default_spacings(&args, extra)?
-        } else {
-            args.spacings.clone()
-        };
-        for &dt in &dts {
-            for &dx in &spacings {
-                let mut set = args.set.clone();
-                set.extend_from_slice(extra);
-                set.push(format!("particles.spacing={dx}"));
-                if let Some(dt) = dt {
-                    set.push(format!("time.dt={dt}"));
-                }
-                let case = load_case(&args.case, &set)?;
-                let mut sim = AnySimulation::new(&case, &name).map_err(|e| anyhow::anyhow!("{}: {e}", args.case.display()))?;
-                sim.run(f64::INFINITY, None, |_| true);
-                let summary = sim.summary();
-                let value = serde_json::to_value(&summary)?;
-                let row = Row {
-                    group: group.clone(),
-                    spacing: dx,
-                    dt,
-                    particles: summary.particles.fluid + summary.particles.wall,
-                    steps: summary.steps,
-                    wall_seconds: summary.wall_seconds,
-                    status: summary.status.clone(),
-                    errors: error_columns(&value),
-                };
-                if !args.quiet {
-                    let errs: Vec<String> = row.errors.iter().map(|(c, v)| format!("{c} {v:.3e}")).collect();
-                    eprintln!(
-                        "{group}: dx {dx:e}, dt {}: {} particles, {} steps, {:.2} s, {}: {}",
-                        dt.map_or("adaptive".into(), |d| format!("{d:e}")),
-                        row.particles,
-                        row.steps,
-                        row.wall_seconds,
-                        row.status,
-                        errs.join(", ")
-                    );
-                }
-                rows.push(row);
-            }
+    let study = Study {
+        case: args.case.clone(),
+        spacings: args.spacings.clone(),
+        dts: args.dts.clone(),
+        overrides: parse_set(&args.set).map_err(|e| named(e.into()))?,
+        groups,
+    };
+    let result = run_study(&study, |row| {
+        if !args.quiet {
+            eprintln!("{row}");
         }
-    }
-    let mut columns: Vec<String> = Vec::new();
-    for (c, _) in rows.iter().flat_map(|r| &r.errors) {
-        if !columns.contains(c) {
-            columns.push(c.clone());
-        }
-    }
-    let orders = orders(&rows, &columns);
+        true
+    })
+    .map_err(named)?;
     if !args.quiet {
-        for o in &orders {
-            let at = o.at.map_or(String::new(), |v| {
-                format!(" at {} {v:e}", if o.over == "dt" { "spacing" } else { "dt" })
-            });
-            eprintln!(
-                "{}: {} observed order in {}{at}: {:.2} ({} runs)",
-                o.group, o.column, o.over, o.order, o.runs
-            );
+        for o in &result.orders {
+            eprintln!("{o}");
         }
     }
-    write_csv(&out.join("convergence.csv"), &rows, &columns)?;
-    write_json(&out.join("convergence.json"), &args.case, &rows, &orders)?;
-    if let Some(last) = columns.last() {
-        plot(&out.join("convergence.png"), &rows, last)?;
+    let cannot_write = |path: &Path| format!("{}: cannot write", path.display());
+    let (csv, json) = (out.join("convergence.csv"), out.join("convergence.json"));
+    result.write_csv(&csv).with_context(|| cannot_write(&csv))?;
+    result.write_json(&json).with_context(|| cannot_write(&json))?;
+    if let Some(last) = result.columns.last() {
+        plot(&out.join("convergence.png"), &result.rows, last)?;
     }
     if !args.quiet {
         eprintln!("wrote {}", out.display());
     }
-    Ok(rows.iter().all(|r| r.status == "ok"))
+    Ok(result.ok())
 }

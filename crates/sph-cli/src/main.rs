@@ -20,7 +20,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use sph_core::config::parse_assignment;
+use sph_core::config::{case_name, parse_assignment};
 use sph_core::{AnySimulation, Case, Checkpoint};
 
 #[derive(Parser)]
@@ -69,17 +69,14 @@ struct RunArgs {
 
 /// Reads and checks a case file with overrides; errors name the file.
 pub fn load_case(path: &Path, set: &[String]) -> Result<Case> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the case file", path.display()))?;
-    let overrides = set
-        .iter()
-        .map(|s| parse_assignment(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    Case::from_toml(&text, &overrides).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+    let located = |e: sph_core::Error| anyhow::anyhow!("{}: {e}", path.display());
+    let overrides = parse_set(set).map_err(located)?;
+    Case::from_file(path, &overrides).map_err(located)
 }
 
-fn stem(path: &Path) -> String {
-    path.file_stem().map_or_else(|| "case".into(), |s| s.to_string_lossy().into_owned())
+/// `--set KEY=VALUE` arguments as (key, value) pairs.
+pub fn parse_set(set: &[String]) -> sph_core::Result<Vec<(String, String)>> {
+    set.iter().map(|s| parse_assignment(s)).collect()
 }
 
 /// Creates `dir` and the animation's recorder: speeds on 0..max_speed (the case's, or c₀/10).
@@ -93,7 +90,7 @@ fn start_animation(dir: &Path, case: &Case, sim: &AnySimulation) -> Result<anima
 
 fn run(args: RunArgs) -> Result<ExitCode> {
     let case = load_case(&args.case, &args.set)?;
-    let name = stem(&args.case);
+    let name = case_name(&args.case);
     let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&name));
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the output folder", out.display()))?;
     let mut sim = AnySimulation::new(&case, &name).map_err(|e| anyhow::anyhow!("{}: {e}", args.case.display()))?;

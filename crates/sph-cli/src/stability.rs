@@ -11,12 +11,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use serde_json::{Value, json};
-use sph_core::config::IntegratorKind;
+use sph_core::config::{IntegratorKind, case_name};
 use sph_core::{AnySimulation, Summary};
 
 use crate::chart::has_font;
+use crate::load_case;
 use crate::output::write;
-use crate::{load_case, stem};
 
 #[derive(clap::Args)]
 #[command(after_help = "\
@@ -98,7 +98,7 @@ fn trial(case: &Path, set: &[String], steps: u64) -> Result<Summary> {
 
 /// Builds the case with `set`; errors name the file.
 fn build(case: &Path, set: &[String]) -> Result<AnySimulation> {
-    AnySimulation::new(&load_case(case, set)?, &stem(case)).map_err(|e| anyhow::anyhow!("{}: {e}", case.display()))
+    AnySimulation::new(&load_case(case, set)?, &case_name(case)).map_err(|e| anyhow::anyhow!("{}: {e}", case.display()))
 }
 
 fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
@@ -214,7 +214,7 @@ pub fn run(args: Args) -> Result<bool> {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| Path::new("out").join(format!("{}_stability", stem(&args.case))));
+        .unwrap_or_else(|| Path::new("out").join(format!("{}_stability", case_name(&args.case))));
     std::fs::create_dir_all(&out).map_err(|e| anyhow::anyhow!("{}: cannot create the output folder: {e}", out.display()))?;
     let mut rows = Vec::new();
     for integrator in INTEGRATORS {

@@ -451,6 +451,13 @@ pub fn non_negative(key: &str, value: f64) -> Result<f64> {
 }
 
 impl Case {
+    /// Reads the case file at `path`, then as [`Case::from_toml`]; errors do not name the file
+    /// (one that cannot be read is [`Error::CaseFile`]).
+    pub fn from_file(path: &std::path::Path, overrides: &[(String, String)]) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(Error::CaseFile)?;
+        Self::from_toml(&text, overrides)
+    }
+
     /// Reads a case from TOML text, then applies `overrides` (dotted key, TOML value) in order.
     pub fn from_toml(text: &str, overrides: &[(String, String)]) -> Result<Self> {
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Parse(e.to_string()))?;
@@ -743,6 +750,11 @@ pub fn set_dotted(table: &mut toml::Table, key: &str, value: &str) -> Result<()>
     }
     node.insert(parts[parts.len() - 1].to_string(), parsed);
     Ok(())
+}
+
+/// The name a case file's runs take unless the case sets one: the file's stem ("case" if none).
+pub fn case_name(path: &std::path::Path) -> String {
+    path.file_stem().map_or_else(|| "case".into(), |s| s.to_string_lossy().into_owned())
 }
 
 /// Splits `KEY=VALUE`.

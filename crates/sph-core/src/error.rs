@@ -23,6 +23,9 @@ pub enum Error {
     /// A checkpoint cannot be read, or is not of the case or scene it is to resume.
     #[error("{0}")]
     Checkpoint(String),
+    /// The case file cannot be read (the message does not name it).
+    #[error("cannot read the case file: {0}")]
+    CaseFile(#[source] std::io::Error),
     /// Reading a file failed.
     #[error("{path}: {source}")]
     Io {

@@ -34,6 +34,7 @@ pub mod analytic;
 pub mod averaging;
 pub mod checkpoint;
 pub mod config;
+pub mod convergence;
 pub mod dam_break;
 pub mod domain;
 pub mod error;
