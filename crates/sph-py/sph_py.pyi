@@ -3,12 +3,13 @@
 Simulation runs a TOML case (from a file or text, with overrides as the CLI's --set) and gives
 its particle fields as numpy arrays, the background grid's averages, the profiles and the errors
 against the analytic series. ChannelFlow, couette and poiseuille are those series (start-up
-Couette and Poiseuille flow) as vectorised functions. CaseError (a ValueError) is raised for a
-case that does not parse or check.
+Couette and Poiseuille flow) as vectorised functions. convergence runs a case at several
+spacings, as `sph convergence` does. CaseError (a ValueError) is raised for a case that does not
+parse or check.
 """
 
 import os
-from typing import Any, Dict, List, Literal, Mapping, Optional, Union, overload
+from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -84,6 +85,37 @@ def poiseuille(y: ArrayLike, t: ArrayLike, *, width: float, force: float, nu: fl
     """Poiseuille flow's u_x(y, t) (m/s): a body force per unit mass `force` from t = 0.
 
     The same as ChannelFlow.poiseuille(width=width, force=force, nu=nu).velocity(y, t).
+    """
+
+def convergence(
+    case: Union[str, "os.PathLike[str]"],
+    spacings: Optional[Sequence[float]] = None,
+    dts: Optional[Sequence[float]] = None,
+    overrides: Optional[Mapping[str, OverrideValue]] = None,
+    compare: Optional[Union[str, Mapping[str, Sequence[OverrideValue]]]] = None,
+    out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    quiet: bool = True,
+) -> Dict[str, Any]:
+    """Runs the case file `case` at each of `spacings` and each fixed time step of `dts`.
+
+    The study of `sph convergence`, without the plot. `spacings` default to the case's spacing
+    Δx₀ and two coarser ones (as the CLI picks them), `dts` to the case's own time-step rule.
+    `overrides` apply to every run, as for Simulation.from_file. `compare` repeats the ladder
+    per value of one key: {"time.integrator": ["predictor_corrector", "rk4"]}, or the CLI's
+    "KEY=V1,V2,..." text; each value is a group named KEY=VALUE.
+
+    Returns a dict shaped like convergence.json: "case", "runs" (one dict per run, keyed as the
+    CSV's columns: group, spacing, dt (None for the case's rule), particles, steps,
+    wall_seconds, status and one l2_rel_t<time> or rms_<name> per error) and "orders" (one
+    {"group", "column", "over", "at", "order", "runs"} per fit: over "spacing" at each dt, over
+    "dt" at each spacing run with fixed steps). The order p is the least-squares slope of ln e
+    against ln Δx (or ln dt), e ∝ Δx^p. With `out`, writes convergence.csv and convergence.json
+    there. Unless `quiet`, prints the CLI's progress lines to sys.stderr.
+
+    The runs go without the GIL; Ctrl-C raises KeyboardInterrupt after the run in progress.
+    Raises as Simulation.from_file does: CaseError for a case, override or spacing that does
+    not fit (the message names the file), OSError if the case cannot be read or the files
+    cannot be written, TypeError for an override with no TOML form.
     """
 
 class Simulation:

@@ -28,7 +28,7 @@ pub fn with_source(source: &str, message: impl std::fmt::Display) -> String {
 pub fn case_error(source: &str, e: sph_core::Error) -> PyErr {
     let message = with_source(source, &e);
     match e {
-        sph_core::Error::Io { source, .. } => io_error(source.kind(), message),
+        sph_core::Error::Io { source, .. } | sph_core::Error::CaseFile(source) => io_error(source.kind(), message),
         _ => CaseError::new_err(message),
     }
 }
@@ -42,4 +42,13 @@ pub fn io_error(kind: ErrorKind, message: String) -> PyErr {
         ErrorKind::InvalidData => CaseError::new_err(message),
         _ => PyOSError::new_err(message),
     }
+}
+
+/// What a caught panic said.
+pub fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_default()
 }

@@ -21,10 +21,15 @@ pub fn toml_pairs(source: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResu
                     format!("override keys are dotted paths as strings, not {}", type_name(&key)),
                 ))
             })?;
-            let value = toml_value(&value, true).map_err(|e| e.in_context(source, &key))?.to_string();
+            let value = toml_text(source, &key, &value)?;
             Ok((key, value))
         })
         .collect()
+}
+
+/// The override `key = value` as TOML text; errors name `source` and the key.
+pub fn toml_text(source: &str, key: &str, value: &Bound<'_, PyAny>) -> PyResult<String> {
+    Ok(toml_value(value, true).map_err(|e| e.in_context(source, key))?.to_string())
 }
 
 /// Why a Python value has no TOML form.

@@ -7,10 +7,11 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use sph_core::config::case_name;
 use sph_core::{AnySimulation, Case};
 
 use crate::analytic::ChannelFlow;
-use crate::errors::{CaseError, case_error, io_error, with_source};
+use crate::errors::{CaseError, case_error, panic_message, with_source};
 use crate::overrides::toml_pairs;
 
 /// The solver runs without the GIL for about this long between checks for signals (Ctrl-C).
@@ -43,10 +44,9 @@ impl Simulation {
     #[pyo3(signature = (path, overrides = None))]
     fn from_file(py: Python<'_>, path: PathBuf, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let source = path.display().to_string();
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| io_error(e.kind(), with_source(&source, format!("cannot read the case file: {e}"))))?;
-        let name = path.file_stem().map_or_else(|| "case".into(), |s| s.to_string_lossy().into_owned());
-        build(py, &source, &text, overrides, &name)
+        let overrides = toml_pairs(&source, overrides)?;
+        let case = Case::from_file(&path, &overrides).map_err(|e| case_error(&source, e))?;
+        build(py, &source, &case, &case_name(&path))
     }
 
     /// Builds the scene of the case in the TOML `text`; `overrides` as for from_file; `name` is
@@ -55,7 +55,8 @@ impl Simulation {
     #[staticmethod]
     #[pyo3(signature = (text, overrides = None, name = "case"))]
     fn from_toml(py: Python<'_>, text: &str, overrides: Option<&Bound<'_, PyDict>>, name: &str) -> PyResult<Self> {
-        build(py, "", text, overrides, name)
+        let case = Case::from_toml(text, &toml_pairs("", overrides)?).map_err(|e| case_error("", e))?;
+        build(py, "", &case, name)
     }
 
     /// Takes up to `n` steps (fewer if the run reaches time.t_end or goes unstable); returns the
@@ -260,26 +261,17 @@ impl Simulation {
     }
 }
 
-/// Parses and checks the case, then builds its scene without the GIL. A case that passes the
-/// checks but cannot be built (the core panics) is a CaseError too.
-fn build(py: Python<'_>, source: &str, text: &str, overrides: Option<&Bound<'_, PyDict>>, name: &str) -> PyResult<Simulation> {
-    let overrides = toml_pairs(source, overrides)?;
-    let case = Case::from_toml(text, &overrides).map_err(|e| case_error(source, e))?;
-    match py.detach(|| std::panic::catch_unwind(|| AnySimulation::new(&case, name))) {
+/// Builds the scene of a checked case without the GIL. A case that passes the checks but cannot
+/// be built (the core panics) is a CaseError too.
+fn build(py: Python<'_>, source: &str, case: &Case, name: &str) -> PyResult<Simulation> {
+    match py.detach(|| std::panic::catch_unwind(|| AnySimulation::new(case, name))) {
         Ok(built) => Ok(Simulation {
             sim: built.map_err(|e| case_error(source, e))?,
         }),
-        Err(panic) => {
-            let reason = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_default();
-            Err(CaseError::new_err(with_source(
-                source,
-                format!("the scene cannot be built: {reason}"),
-            )))
-        }
+        Err(panic) => Err(CaseError::new_err(with_source(
+            source,
+            format!("the scene cannot be built: {}", panic_message(&*panic)),
+        ))),
     }
 }
 
