@@ -1,8 +1,9 @@
 //! A simulation's evolving state out to a [`Checkpoint`] and back in.
 //!
 //! The scene (kernel, passes, walls, monitors' bounds) is rebuilt from the case; what a
-//! checkpoint holds is what the steps change. The scratch arrays of a step (`x0`, sums, rates)
-//! and the cell grid are rebuilt by the next step before they are read, and mirror particles
+//! checkpoint holds is what the steps change. The scratch arrays of a step (`x0`, sums, rates),
+//! the cell grid and the Verlet lists are rebuilt by the next step before they are read (the
+//! lists' order, and so the sums, do not depend on when they were built), and mirror particles
 //! at its first evaluation, so they are left out.
 
 use super::Simulation;
