@@ -21,11 +21,20 @@ use crate::particles::Vector;
 /// Particles per rayon task of a build.
 const CHUNK: usize = 2048;
 
-/// What a build task finds for its particles: per particle (entries below it, entries), the
-/// entries, and the largest span among them.
-type Rows = (Vec<(usize, usize)>, Vec<u32>, usize);
+/// The lists of [`CHUNK`] consecutive particles, in compressed rows, as one task builds them
+/// (kept apart rather than joined: no copy, and no second set of lists during a build).
+#[derive(Clone, Debug, Default)]
+struct Chunk {
+    /// `starts[i]..starts[i + 1]` indexes `entries` for the chunk's particle i,
+    /// `above[i]..starts[i + 1]` the entries above it.
+    starts: Vec<u32>,
+    above: Vec<u32>,
+    entries: Vec<u32>,
+    /// The largest b − a over the chunk's candidate pairs a < b < split.
+    span: usize,
+}
 
-/// The neighbour lists of a set of particles, in compressed rows.
+/// The neighbour lists of a set of particles.
 #[derive(Clone, Debug)]
 pub struct NeighbourList<const D: usize> {
     /// Cells of the support plus the skin.
@@ -34,14 +43,10 @@ pub struct NeighbourList<const D: usize> {
     radius2: f64,
     /// (s/2)².
     half_skin2: f64,
-    /// `starts[a]..starts[a + 1]` indexes `entries` for particle `a`, `after[a]..starts[a + 1]`
-    /// the entries above `a`.
-    starts: Vec<usize>,
-    after: Vec<usize>,
-    entries: Vec<u32>,
+    /// Particle a's list is row a % CHUNK of chunk a / CHUNK.
+    chunks: Vec<Chunk>,
     /// Particles from this index on are left out of [`Self::span`].
     split: usize,
-    span: usize,
     /// The positions at the last build (empty before the first, or after [`Self::invalidate`]).
     built_at: Vec<Vector<D>>,
     builds: u64,
@@ -57,11 +62,8 @@ impl<const D: usize> NeighbourList<D> {
             domain,
             radius2: radius * radius,
             half_skin2: 0.25 * skin * skin,
-            starts: Vec::new(),
-            after: Vec::new(),
-            entries: Vec::new(),
+            chunks: Vec::new(),
             split,
-            span: 0,
             built_at: Vec::new(),
             builds: 0,
         }
@@ -104,53 +106,43 @@ impl<const D: usize> NeighbourList<D> {
 
     /// Finds every particle's candidates within the support plus the skin, sorted by index.
     fn build(&mut self, pos: &[Vector<D>]) {
+        self.chunks.clear();
         self.grid.build(pos);
         let grid = &self.grid;
         let split = self.split;
-        let chunks: Vec<Rows> = pos
+        self.chunks = pos
             .par_chunks(CHUNK)
             .enumerate()
             .map(|(c, xs)| {
-                let mut counts = Vec::with_capacity(xs.len());
-                let mut flat = Vec::new();
-                let mut span = 0;
+                let mut chunk = Chunk {
+                    starts: Vec::with_capacity(xs.len() + 1),
+                    above: Vec::with_capacity(xs.len()),
+                    ..Chunk::default()
+                };
+                chunk.starts.push(0);
                 for (i, x) in xs.iter().enumerate() {
                     let a = c * CHUNK + i;
-                    let start = flat.len();
+                    let start = chunk.entries.len();
                     grid.for_each_neighbour(x, pos, |b, _, _| {
                         if b != a {
-                            flat.push(b as u32);
+                            chunk.entries.push(b as u32);
                         }
                     });
-                    let row = &mut flat[start..];
+                    let row = &mut chunk.entries[start..];
                     row.sort_unstable();
                     let below = row.partition_point(|&b| (b as usize) < a);
                     if a < split {
                         let last = row.partition_point(|&b| (b as usize) < split);
                         if last > below {
-                            span = span.max(row[last - 1] as usize - a);
+                            chunk.span = chunk.span.max(row[last - 1] as usize - a);
                         }
                     }
-                    counts.push((below, row.len()));
+                    chunk.above.push((start + below) as u32);
+                    chunk.starts.push(chunk.entries.len() as u32);
                 }
-                (counts, flat, span)
+                chunk
             })
             .collect();
-        self.starts.clear();
-        self.starts.push(0);
-        self.after.clear();
-        self.entries.clear();
-        self.span = 0;
-        let mut total = 0;
-        for (counts, flat, span) in &chunks {
-            for &(below, len) in counts {
-                self.after.push(total + below);
-                total += len;
-                self.starts.push(total);
-            }
-            self.entries.extend_from_slice(flat);
-            self.span = self.span.max(*span);
-        }
         self.built_at.clear();
         self.built_at.extend_from_slice(pos);
         self.builds += 1;
@@ -159,12 +151,12 @@ impl<const D: usize> NeighbourList<D> {
     /// The largest b − a over the candidate pairs a < b < split: a bound on that of the pairs
     /// within the support.
     pub fn span(&self) -> usize {
-        self.span
+        self.chunks.iter().map(|c| c.span).max().unwrap_or(0)
     }
 
     /// The largest b − a over the pairs a < b < split within the support, at `pos`.
     pub fn pair_span(&self, pos: &[Vector<D>]) -> usize {
-        (0..self.split.min(self.after.len()))
+        (0..self.split.min(self.built_at.len()))
             .into_par_iter()
             .with_min_len(4096)
             .map(|a| {
@@ -185,20 +177,22 @@ impl<const D: usize> NeighbourList<D> {
     /// axes. The lists must be up to date for `pos` ([`Self::update`]).
     #[inline]
     pub fn for_each_neighbour<F: FnMut(usize, Vector<D>, f64)>(&self, a: usize, pos: &[Vector<D>], f: F) {
-        self.visit(a, self.starts[a], pos, f);
+        let (c, i) = (&self.chunks[a / CHUNK], a % CHUNK);
+        self.visit(a, &c.entries[c.starts[i] as usize..c.starts[i + 1] as usize], pos, f);
     }
 
     /// As [`Self::for_each_neighbour`], for the neighbours `b > a` only.
     #[inline]
     pub fn for_each_above<F: FnMut(usize, Vector<D>, f64)>(&self, a: usize, pos: &[Vector<D>], f: F) {
-        self.visit(a, self.after[a], pos, f);
+        let (c, i) = (&self.chunks[a / CHUNK], a % CHUNK);
+        self.visit(a, &c.entries[c.above[i] as usize..c.starts[i + 1] as usize], pos, f);
     }
 
-    /// `f` for the entries of `a`'s list from `first` on that lie within the support.
+    /// `f` for those of `entries` (from `a`'s list) that lie within the support of `a`.
     #[inline(always)]
-    fn visit<F: FnMut(usize, Vector<D>, f64)>(&self, a: usize, first: usize, pos: &[Vector<D>], mut f: F) {
+    fn visit<F: FnMut(usize, Vector<D>, f64)>(&self, a: usize, entries: &[u32], pos: &[Vector<D>], mut f: F) {
         let xa = pos[a];
-        for &b in &self.entries[first..self.starts[a + 1]] {
+        for &b in entries {
             let b = b as usize;
             let d = self.domain.displacement(&xa, &pos[b]);
             let r2 = d.norm_squared();
