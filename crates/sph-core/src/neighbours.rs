@@ -22,7 +22,7 @@ use crate::particles::Vector;
 const CHUNK: usize = 2048;
 
 /// The lists of [`CHUNK`] consecutive particles, in compressed rows, as one task builds them
-/// (kept apart rather than joined: no copy, and no second set of lists during a build).
+/// (kept apart rather than joined: no copy, and each build refills the buffers of the last).
 #[derive(Clone, Debug, Default)]
 struct Chunk {
     /// `starts[i]..starts[i + 1]` indexes `entries` for the chunk's particle i,
@@ -104,21 +104,22 @@ impl<const D: usize> NeighbourList<D> {
         }
     }
 
-    /// Finds every particle's candidates within the support plus the skin, sorted by index.
+    /// Finds every particle's candidates within the support plus the skin, sorted by index,
+    /// into the chunks' buffers (no allocation once they have grown to the lists' size).
     fn build(&mut self, pos: &[Vector<D>]) {
-        self.chunks.clear();
         self.grid.build(pos);
         let grid = &self.grid;
         let split = self.split;
-        self.chunks = pos
-            .par_chunks(CHUNK)
+        self.chunks.resize_with(pos.len().div_ceil(CHUNK), Chunk::default);
+        self.chunks
+            .par_iter_mut()
+            .zip(pos.par_chunks(CHUNK))
             .enumerate()
-            .map(|(c, xs)| {
-                let mut chunk = Chunk {
-                    starts: Vec::with_capacity(xs.len() + 1),
-                    above: Vec::with_capacity(xs.len()),
-                    ..Chunk::default()
-                };
+            .for_each(|(c, (chunk, xs))| {
+                chunk.starts.clear();
+                chunk.above.clear();
+                chunk.entries.clear();
+                chunk.span = 0;
                 chunk.starts.push(0);
                 for (i, x) in xs.iter().enumerate() {
                     let a = c * CHUNK + i;
@@ -140,9 +141,7 @@ impl<const D: usize> NeighbourList<D> {
                     chunk.above.push((start + below) as u32);
                     chunk.starts.push(chunk.entries.len() as u32);
                 }
-                chunk
-            })
-            .collect();
+            });
         self.built_at.clear();
         self.built_at.extend_from_slice(pos);
         self.builds += 1;
