@@ -218,12 +218,13 @@ impl<const D: usize> Grid<D> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    /// A reproducible scatter of points (a linear congruential generator).
-    fn scatter<const D: usize>(n: usize, domain: &Domain<D>, spill: f64) -> Vec<Vector<D>> {
-        let mut s: u64 = 12345;
+    /// A reproducible scatter of points from `seed` (a linear congruential generator), over the
+    /// box and `spill` beyond it along non-periodic axes.
+    pub(crate) fn scatter<const D: usize>(n: usize, domain: &Domain<D>, spill: f64, seed: u64) -> Vec<Vector<D>> {
+        let mut s = seed;
         let mut next = || {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
@@ -242,7 +243,7 @@ mod tests {
     }
 
     fn check<const D: usize>(domain: Domain<D>, radius: f64, n: usize) {
-        let pos = scatter(n, &domain, radius);
+        let pos = scatter(n, &domain, radius, 12345);
         let mut grid = Grid::new(domain, radius, radius);
         grid.build(&pos);
         for (i, x) in pos.iter().enumerate() {
@@ -311,7 +312,7 @@ mod tests {
             hi: Vector::<2>::new(1.0, 1.0),
             periodic: [true, true],
         };
-        let pos = scatter(5000, &d, 0.0);
+        let pos = scatter(5000, &d, 0.0, 12345);
         let order = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {

@@ -39,7 +39,6 @@ struct Chunk {
 pub struct NeighbourList<const D: usize> {
     /// Cells of the support plus the skin.
     grid: Grid<D>,
-    domain: Domain<D>,
     radius2: f64,
     /// (s/2)².
     half_skin2: f64,
@@ -59,7 +58,6 @@ impl<const D: usize> NeighbourList<D> {
     pub fn new(domain: Domain<D>, radius: f64, skin: f64, margin: f64, split: usize) -> Self {
         Self {
             grid: Grid::new(domain, radius + skin, margin),
-            domain,
             radius2: radius * radius,
             half_skin2: 0.25 * skin * skin,
             chunks: Vec::new(),
@@ -92,7 +90,7 @@ impl<const D: usize> NeighbourList<D> {
     /// Rebuilds the lists unless they are valid for the particles at `pos`.
     pub fn update(&mut self, pos: &[Vector<D>]) {
         let half_skin2 = self.half_skin2;
-        let domain = &self.domain;
+        let domain = self.grid.domain();
         let valid = self.built_at.len() == pos.len()
             && pos
                 .par_iter()
@@ -193,7 +191,7 @@ impl<const D: usize> NeighbourList<D> {
         let xa = pos[a];
         for &b in entries {
             let b = b as usize;
-            let d = self.domain.displacement(&xa, &pos[b]);
+            let d = self.grid.domain().displacement(&xa, &pos[b]);
             let r2 = d.norm_squared();
             if r2 < self.radius2 {
                 f(b, d, r2);
@@ -229,18 +227,7 @@ impl<const D: usize> Neighbours<'_, D> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A reproducible scatter of points in the box (a linear congruential generator).
-    fn scatter<const D: usize>(n: usize, domain: &Domain<D>, seed: u64) -> Vec<Vector<D>> {
-        let mut s = seed;
-        let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        (0..n)
-            .map(|_| Vector::<D>::from_fn(|k, _| domain.lo[k] + next() * (domain.hi[k] - domain.lo[k])))
-            .collect()
-    }
+    use crate::grid::tests::scatter;
 
     fn found<const D: usize>(n: Neighbours<'_, D>, a: usize, pos: &[Vector<D>]) -> Vec<(usize, Vector<D>)> {
         let mut v = Vec::new();
@@ -254,8 +241,8 @@ mod tests {
     /// The lists find what a fresh grid sweep finds, in increasing index, while the particles
     /// drift by up to half the skin, and are rebuilt only once a particle has moved further.
     fn check<const D: usize>(domain: Domain<D>, radius: f64, skin: f64, n: usize) {
-        let mut pos = scatter(n, &domain, 7);
-        let drift = scatter(n, &domain, 99);
+        let mut pos = scatter(n, &domain, 0.0, 7);
+        let drift = scatter(n, &domain, 0.0, 99);
         let mut lists = NeighbourList::new(domain, radius, skin, radius, n);
         let mut grid = Grid::new(domain, radius, radius);
         let x0 = pos.clone();
@@ -329,7 +316,7 @@ mod tests {
             hi: Vector::<2>::new(1.0, 1.0),
             periodic: [true, true],
         };
-        let mut pos = scatter(500, &d, 3);
+        let mut pos = scatter(500, &d, 0.0, 3);
         let mut lists = NeighbourList::new(d, 0.1, 0.01, 0.0, 500);
         lists.update(&pos);
         lists.update(&pos);

@@ -381,18 +381,22 @@ mod tests {
 
     /// The largest index distance of two fluid neighbours, over the block size.
     fn reach(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> f64 {
+        lists(p, n_fluid, domain).pair_span(&p.pos) as f64 / block_size(n_fluid) as f64
+    }
+
+    /// Verlet lists of the particles, with the kernel's support and a skin of a tenth of it.
+    fn lists(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> NeighbourList<2> {
         let radius = rates().kernel.radius();
         let mut lists = NeighbourList::new(domain, radius, 0.1 * radius, radius, n_fluid);
         lists.update(&p.pos);
-        lists.pair_span(&p.pos) as f64 / block_size(n_fluid) as f64
+        lists
     }
 
     /// drho, acc and the count from the Verlet lists and from a cell sweep.
     fn both(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> [(Vec<f64>, Vec<Vector<2>>, u64); 2] {
         let r = rates();
         let radius = r.kernel.radius();
-        let mut lists = NeighbourList::new(domain, radius, 0.1 * radius, radius, n_fluid);
-        lists.update(&p.pos);
+        let lists = lists(p, n_fluid, domain);
         let mut grid = Grid::new(domain, radius, radius);
         grid.build(&p.pos);
         [Neighbours::Lists(&lists), Neighbours::Cells(&grid)].map(|n| {
