@@ -19,9 +19,12 @@ pub fn case(file: &str, overrides: &[(&str, String)]) -> Case {
 
 /// Poiseuille flow with about `n` fluid particles: 500 across the channel, n / 500 along it.
 pub fn poiseuille(n: usize, extra: &[(&str, String)]) -> Case {
+    let length = format!("[{:?}, 1.0]", n as f64 / 500.0 * POISEUILLE_SPACING);
     let mut o = vec![
         ("particles.spacing", POISEUILLE_SPACING.to_string()),
-        ("geometry.length", (n as f64 / 500.0 * POISEUILLE_SPACING).to_string()),
+        ("domain.max", length.clone()),
+        ("blocks.fluid.max", length.clone()),
+        ("boundaries.plates.max", length),
     ];
     o.extend_from_slice(extra);
     case("poiseuille.toml", &o)
@@ -32,7 +35,7 @@ pub fn poiseuille(n: usize, extra: &[(&str, String)]) -> Case {
 pub fn dam_break(n: usize) -> Option<Case> {
     let path = format!("{}/../../cases/dam_break.toml", env!("CARGO_MANIFEST_DIR"));
     let table: toml::Table = std::fs::read_to_string(path).ok()?.parse().unwrap();
-    let a = table["geometry"]["column_width"].as_float().unwrap();
+    let a = table["blocks"]["column"]["max"][0].as_float().unwrap();
     let m = (n as f64 / 2.0).sqrt().round();
     Some(case("dam_break.toml", &[("particles.spacing", (a / m).to_string())]))
 }

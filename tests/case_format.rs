@@ -55,7 +55,7 @@ fn bad_values_name_key_and_value() {
         ("time.dt", "0.01", "acoustic"),
         ("reference.times", "[100.0]", "reference.times"),
         ("particles.smoothing_ratio", "0.5", "smoothing_ratio"),
-        ("geometry.length", "0.05", "geometry.length"),
+        ("domain.max", "[0.05, 1.0]", "kernel support"),
         ("averaging.cell_size", "1e-9", "averaging.cell_size"),
         ("particles.spacing", "1e-7", "memory"),
         ("output.snapshot_interval", "-1.0", "output.snapshot_interval = -1"),
@@ -97,7 +97,7 @@ fn non_finite_values_are_refused_by_key() {
         ("fluid.viscosity", "inf"),
         ("fluid.gamma", "nan"),
         ("fluid.max_speed", "-inf"),
-        ("geometry.top_wall_velocity", "nan"),
+        ("boundaries.upper_plate.motion.velocity", "[nan, 0.0]"),
         ("particles.spacing", "inf"),
         ("time.cfl", "nan"),
         ("time.dt", "-1e-3"),
@@ -116,21 +116,21 @@ fn non_finite_values_are_refused_by_key() {
 }
 
 #[test]
-fn fluid_overlapping_the_walls_is_refused() {
-    // a column as wide as the tank, or higher than its walls
-    let e = err(&dam_text(), &[("geometry.tank_length", "0.05715")]);
-    assert!(e.contains("geometry.tank_length") && e.contains("longer than the column"), "{e}");
-    let e = err(&dam_text(), &[("geometry.tank_height", "0.1")]);
-    assert!(e.contains("geometry.tank_height") && e.contains("as high as the column"), "{e}");
+fn fluid_outside_the_domain_is_refused() {
+    // a column wider than the tank, or higher than its walls
+    let e = err(&dam_text(), &[("blocks.column.max", "[0.5, 0.1143]")]);
+    assert!(e.contains("blocks.column") && e.contains("outside the domain"), "{e}");
+    let e = err(&dam_text(), &[("blocks.column.max", "[0.05715, 0.3]")]);
+    assert!(e.contains("blocks.column") && e.contains("along y"), "{e}");
 }
 
 #[test]
 fn a_domain_smaller_than_the_kernel_support_is_refused() {
     // L = 2Δx, support 2.5 × 1.2 Δx = 3Δx
     let e = err(&text(), &[("particles.spacing", "0.5")]);
-    assert!(e.contains("geometry.width = 1") && e.contains("kernel support"), "{e}");
-    let e = err(&text(), &[("geometry.length", "0.05")]);
-    assert!(e.contains("geometry.length") && e.contains("kernel support"), "{e}");
+    assert!(e.contains("domain.max") && e.contains("kernel support"), "{e}");
+    let e = err(&text(), &[("domain.max", "[0.05, 1.0]")]);
+    assert!(e.contains("periodic length along x (0.05)") && e.contains("kernel support"), "{e}");
     // spacing above the smoothing length
     let e = err(&text(), &[("particles.smoothing_ratio", "0.9")]);
     assert!(e.contains("particles.smoothing_ratio = 0.9") && e.contains("ratio ≥ 1"), "{e}");
@@ -138,12 +138,12 @@ fn a_domain_smaller_than_the_kernel_support_is_refused() {
 
 #[test]
 fn a_case_without_fluid_is_refused() {
-    let e = err(&dam_text(), &[("geometry.column_width", "0.001")]);
-    assert!(e.contains("geometry.column_width = 0.001") && e.contains("no particle"), "{e}");
-    let e = err(&dam_text(), &[("geometry.column_height", "0.0")]);
-    assert!(e.contains("geometry.column_height = 0"), "{e}");
-    let e = err(&text(), &[("geometry.width", "0.0")]);
-    assert!(e.contains("geometry.width = 0"), "{e}");
+    let e = err(&dam_text(), &[("blocks.column.max", "[0.001, 0.1143]")]);
+    assert!(e.contains("blocks.column.shape") && e.contains("no particle"), "{e}");
+    let e = err(&dam_text(), &[("blocks.column.max", "[0.05715, 0.0]")]);
+    assert!(e.contains("blocks.column.max") && e.contains("volume"), "{e}");
+    let e = err(&text(), &[("blocks", "{}")]);
+    assert!(e.contains("blocks") && e.contains("at least one"), "{e}");
 }
 
 #[test]
@@ -151,10 +151,17 @@ fn a_case_too_large_for_memory_is_refused_before_it_is_built() {
     let start = std::time::Instant::now();
     let e = err(&dam_text(), &[("particles.spacing", "1e-6")]);
     assert!(e.contains("particles.spacing") && e.contains("memory"), "{e}");
-    let e = err(
-        &text(),
-        &[("dimension", "3"), ("particles.spacing", "1e-4"), ("geometry.length", "1.0")],
-    );
+    let cube = [
+        ("dimension", "3"),
+        ("particles.spacing", "1e-4"),
+        ("domain.min", "[0.0, 0.0, 0.0]"),
+        ("domain.max", "[1.0, 1.0, 1.0]"),
+        ("domain.periodic", "[true, false, true]"),
+        ("blocks.fluid.min", "[0.0, 0.0, 0.0]"),
+        ("blocks.fluid.max", "[1.0, 1.0, 1.0]"),
+        ("boundaries", "{}"),
+    ];
+    let e = err(&text(), &cube);
     assert!(e.contains("particles.spacing") && e.contains("memory"), "{e}");
     assert!(start.elapsed().as_secs_f64() < 1.0, "refused only after {:?}", start.elapsed());
 }

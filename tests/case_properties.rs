@@ -3,7 +3,7 @@
 //! that passes validation (and is small) builds its scene or fails with an error.
 
 use proptest::prelude::*;
-use sph_core::config::{Geometry, Walls, parse_assignment};
+use sph_core::config::{Walls, parse_assignment};
 use sph_core::{AnySimulation, Case};
 
 /// The case files of `cases/` and `cases/stability/`.
@@ -43,8 +43,9 @@ fn known_keys() -> Vec<String> {
         "walls.p1",
         "walls.p2",
         "walls.beta_max",
-        "geometry.length",
-        "geometry.depth",
+        "domain.max",
+        "domain.periodic",
+        "blocks.fluid.velocity",
         "averaging.cell_size",
         "monitors.mach",
         "walls",
@@ -137,23 +138,16 @@ fn apply(text: &str, edits: &[Edit]) -> String {
 fn small(case: &Case) -> bool {
     let dx = case.particles.spacing;
     let d = case.dimension as i32;
-    let (extent, box_volume) = match &case.geometry {
-        Geometry::Channel { width, length, depth, .. } => {
-            let l = length.unwrap_or(12.0 * dx);
-            let v = width * l * if d == 3 { depth.unwrap_or(l) } else { 1.0 };
-            (v, v)
-        }
-        Geometry::DamBreak {
-            tank_length,
-            tank_height,
-            column_width,
-            column_height,
-            ..
-        } => {
-            let h = column_height.unwrap_or(2.0 * column_width);
-            (column_width * h, tank_length * tank_height.unwrap_or(2.0 * h))
-        }
-    };
+    let volume = |lo: &[f64], hi: &[f64]| lo.iter().zip(hi).map(|(a, b)| (b - a).abs()).product::<f64>();
+    let extent: f64 = case
+        .blocks
+        .values()
+        .map(|b| {
+            let (lo, hi) = b.shape.bounds(case.dimension);
+            volume(&lo, &hi)
+        })
+        .sum();
+    let box_volume = volume(&case.domain.min, &case.domain.max);
     let layers_ok = match &case.walls {
         Walls::FixedParticles { layers, .. } => layers.is_none_or(|l| l <= 10),
         _ => true,

@@ -8,7 +8,7 @@ use common::{case, run};
 /// Errors (l2_rel) at the case's reference times, with those times in units of L²/ν.
 fn errors(file: &str, overrides: &[(&str, &str)]) -> Vec<(f64, f64)> {
     let sim = run(&case(file, overrides));
-    let t_visc = sim.reference().unwrap().viscous_time();
+    let t_visc = sim.reference().unwrap().flow.viscous_time();
     sim.summary().errors.iter().map(|e| (e.time / t_visc, e.l2_rel)).collect()
 }
 
@@ -94,10 +94,16 @@ fn three_dimensional_poiseuille_matches_the_2d_run() {
         ("reference.times", "[2.5, 5.0]"),
         ("averaging.t_start", "5.0"),
     ];
-    let mut three = common.to_vec();
-    three.extend([("dimension", "3"), ("forces.body", "[0.16, 0.0, 0.0]")]);
-    let e2 = run(&case("poiseuille.toml", &common)).summary().errors;
-    let e3 = run(&case("poiseuille.toml", &three)).summary().errors;
+    let with = |dimension: usize| {
+        let mut o: Vec<(String, String)> = common.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        o.extend(common::channel_box(dimension, 1.5, &["plates"]));
+        if dimension == 3 {
+            o.push(("forces.body".into(), "[0.16, 0.0, 0.0]".into()));
+        }
+        o
+    };
+    let e2 = run(&common::case_with("poiseuille.toml", &with(2))).summary().errors;
+    let e3 = run(&common::case_with("poiseuille.toml", &with(3))).summary().errors;
     for (a, b) in e2.iter().zip(&e3) {
         assert!(
             b.l2_rel < 0.05 && (b.l2_rel - a.l2_rel).abs() < 0.2 * a.l2_rel,

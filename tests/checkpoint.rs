@@ -46,16 +46,17 @@ fn poiseuille(walls: &str) -> Case {
 }
 
 fn poiseuille_at(spacing: &str, walls: &str) -> Case {
-    case(
-        "poiseuille.toml",
-        &[
-            ("particles.spacing", spacing),
-            ("time.t_end", "1.0"),
-            ("reference.times", "[0.25, 0.5, 1.0]"),
-            ("averaging.t_start", "0.5"),
-            ("walls.model", walls),
-        ],
-    )
+    let mut o: Vec<(String, String)> = [
+        ("particles.spacing", spacing),
+        ("time.t_end", "1.0"),
+        ("reference.times", "[0.25, 0.5, 1.0]"),
+        ("averaging.t_start", "0.5"),
+        ("walls.model", walls),
+    ]
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .to_vec();
+    o.extend(common::channel_box(2, 1.2, &["plates"]));
+    common::case_with("poiseuille.toml", &o)
 }
 
 #[test]
@@ -71,17 +72,17 @@ fn poiseuille_with_mirror_walls_resumes_bit_for_bit() {
 
 #[test]
 fn a_three_dimensional_channel_resumes_bit_for_bit() {
-    let c = case(
-        "poiseuille.toml",
-        &[
-            ("dimension", "3"),
-            ("forces.body", "[0.16, 0.0, 0.0]"),
-            ("particles.spacing", "0.125"),
-            ("time.t_end", "0.3"),
-            ("reference.times", "[0.1, 0.3]"),
-            ("averaging.t_start", "0.2"),
-        ],
-    );
+    let mut o: Vec<(String, String)> = [
+        ("forces.body", "[0.16, 0.0, 0.0]"),
+        ("particles.spacing", "0.125"),
+        ("time.t_end", "0.3"),
+        ("reference.times", "[0.1, 0.3]"),
+        ("averaging.t_start", "0.2"),
+    ]
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .to_vec();
+    o.extend(common::channel_box(3, 1.5, &["plates"]));
+    let c = common::case_with("poiseuille.toml", &o);
     resumes_bit_for_bit(&c, 51);
 }
 

@@ -11,10 +11,38 @@ pub fn case(file: &str, overrides: &[(&str, &str)]) -> Case {
     Case::from_toml(&text, &overrides).unwrap()
 }
 
+/// Overrides that make the channel of `cases/poiseuille.toml` (`plates`) or
+/// `cases/couette.toml` (`lower_plate`, `upper_plate`) `length` long along x, and as deep along
+/// z in 3D.
+pub fn channel_box(dimension: usize, length: f64, boundaries: &[&str]) -> Vec<(String, String)> {
+    let (lo, hi) = match dimension {
+        3 => ("[0.0, 0.0, 0.0]".to_string(), format!("[{length:?}, 1.0, {length:?}]")),
+        _ => ("[0.0, 0.0]".to_string(), format!("[{length:?}, 1.0]")),
+    };
+    let mut o = vec![("dimension".to_string(), dimension.to_string())];
+    for table in ["domain".to_string(), "blocks.fluid".to_string()]
+        .into_iter()
+        .chain(boundaries.iter().map(|b| format!("boundaries.{b}")))
+    {
+        o.push((format!("{table}.min"), lo.clone()));
+        o.push((format!("{table}.max"), hi.clone()));
+    }
+    if dimension == 3 {
+        o.push(("domain.periodic".into(), "[true, false, true]".into()));
+    }
+    o
+}
+
+/// Reads a case from `cases/` with owned overrides.
+pub fn case_with(file: &str, overrides: &[(String, String)]) -> Case {
+    let o: Vec<(&str, &str)> = overrides.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+    case(file, &o)
+}
+
 /// Runs a case to its end and returns the simulation.
 pub fn run(case: &Case) -> AnySimulation {
     let mut sim = AnySimulation::new(case, "test").unwrap();
     sim.run(f64::INFINITY, None, |_| true);
-    assert_eq!(sim.summary().status, "ok", "{:?}", sim.summary().diagnosis);
+    assert_eq!(sim.summary().status, sph_core::report::Status::Ok, "{:?}", sim.summary().diagnosis);
     sim
 }

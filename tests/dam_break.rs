@@ -12,7 +12,7 @@ fn front_and_height_follow_martin_and_moyce() {
     assert!(s.time * (9.81f64 / 0.05715).sqrt() >= 10.0, "ran to t √(g/a) = 10");
     let rms = |name: &str| s.reference_errors.iter().find(|e| e.name == name).map(|e| e.rms).expect(name);
     assert!(rms("height") <= 0.03, "{:?}", s.reference_errors);
-    let front = s.front_rms_t3.unwrap();
+    let front = rms("front_t3");
     assert!(front <= 0.3, "front rms over T ≤ 3: {front}");
     // SPH fronts lead the experiment
     let samples = sim.probe_samples();
@@ -25,13 +25,13 @@ fn a_hydrostatic_start_keeps_the_column_still() {
     // from ρ₀ the whole column falls freely until sound crosses it; from hydrostatic density its
     // upper back part barely moves (in 1 ms the collapse of the front face has travelled c₀ · 1 ms
     // = a/3 into the column, not yet to its back half)
-    let settle = |hydrostatic: &str| {
+    let settle = |pressure: &str| {
         let sim = run(&case(
             "dam_break.toml",
             &[
                 ("particles.spacing", "0.0028575"),
                 ("time.t_end", "0.001"),
-                ("geometry.hydrostatic", hydrostatic),
+                ("blocks.column.pressure", pressure),
             ],
         ));
         let f = sim.fields();
@@ -44,7 +44,7 @@ fn a_hydrostatic_start_keeps_the_column_still() {
         }
         sum / n as f64
     };
-    let (still, falling) = (settle("true"), settle("false"));
+    let (still, falling) = (settle("\"hydrostatic\""), settle("0.0"));
     assert!(still < 0.2 * falling, "hydrostatic {still} m/s, from rest density {falling} m/s");
     // free fall for 1 ms
     assert!((falling - 9.81e-3).abs() < 2e-3, "{falling}");

@@ -3,6 +3,8 @@
 mod common;
 
 use common::{case, run};
+use sph_core::integrate::Limit;
+use sph_core::monitors::Monitor;
 
 #[test]
 fn the_state_checksum_does_not_depend_on_the_thread_count() {
@@ -26,9 +28,9 @@ fn an_unstable_step_is_stopped_with_a_diagnosis_before_nan() {
     let mut sim = sph_core::AnySimulation::new(&c, "test").unwrap();
     sim.run(f64::INFINITY, None, |_| true);
     let s = sim.summary();
-    assert_eq!(s.status, "unstable");
+    assert_eq!(s.status, sph_core::report::Status::Unstable);
     assert!(s.time < c.time.t_end, "stopped early: t = {}", s.time);
-    assert!(matches!(s.monitor, Some("density" | "mach")), "{:?}", s.monitor);
+    assert!(matches!(s.monitor, Some(Monitor::Density | Monitor::Mach)), "{:?}", s.monitor);
     let d = s.diagnosis.unwrap();
     assert!(d.contains("exceeds the acoustic") && d.contains("fluid particle"), "{d}");
     let f = sim.fields();
@@ -62,7 +64,7 @@ fn monitor_bounds_are_checked_and_named() {
 #[test]
 fn a_very_viscous_couette_flow_is_stepped_by_the_viscous_limit() {
     let s = run(&case("stability/couette_viscous.toml", &[])).summary();
-    assert_eq!(s.dt.limited_by, "viscous");
+    assert_eq!(s.dt.limited_by, Limit::Viscous);
     assert_eq!(s.errors.len(), 2);
     for e in &s.errors {
         assert!(e.l2_rel < 0.02, "{:?}", s.errors);
@@ -98,7 +100,7 @@ fn a_fine_channel_of_200_particles_across_follows_the_series() {
     let s = sim.summary();
     let across = fluid_2d(&sim).iter().filter(|p| p[0] < c.particles.spacing).count();
     assert!(across >= 200, "{across} particles across");
-    assert_eq!(s.dt.limited_by, "acoustic");
+    assert_eq!(s.dt.limited_by, Limit::Acoustic);
     assert_eq!(s.errors.len(), 2);
     for e in &s.errors {
         assert!(e.l2_rel < 2e-3 && e.linf_rel < 5e-3, "{:?}", s.errors);
@@ -111,7 +113,7 @@ fn a_stiff_equation_of_state_is_stepped_by_the_acoustic_limit_and_follows_the_se
     let s = run(&c).summary();
     let c0 = c.fluid.sound_speed.unwrap();
     assert!(c0 >= 40.0 * 1.0, "c0 = {c0} is 40 × the peak speed 1 m/s");
-    assert_eq!(s.dt.limited_by, "acoustic");
+    assert_eq!(s.dt.limited_by, Limit::Acoustic);
     assert!(s.dt.limits.viscous > 50.0 * s.dt.limits.acoustic, "{:?}", s.dt.limits);
     // Mach ≤ 1/40 and the density stays within (Mach)² of ρ₀
     assert!(
@@ -128,7 +130,7 @@ fn a_stiff_equation_of_state_is_stepped_by_the_acoustic_limit_and_follows_the_se
 fn ten_viscous_times_leave_profile_energy_and_mass_steady() {
     let c = case("stability/poiseuille_long.toml", &[]);
     let mut sim = sph_core::AnySimulation::new(&c, "test").unwrap();
-    let t_visc = sim.reference().unwrap().viscous_time();
+    let t_visc = sim.reference().unwrap().flow.viscous_time();
     assert!(c.time.t_end >= 10.0 * t_visc);
     let fluid0 = fluid_2d(&sim).len();
     let mass0: f64 = sim.fields().mass.iter().sum();
@@ -136,7 +138,7 @@ fn ten_viscous_times_leave_profile_energy_and_mass_steady() {
     let mut energies = Vec::new();
     for k in 1..=5 {
         sim.run(2.0 * k as f64 * t_visc, None, |_| true);
-        assert_eq!(sim.summary().status, "ok", "{:?}", sim.summary().diagnosis);
+        assert!(sim.summary().diagnosis.is_none(), "{:?}", sim.summary().diagnosis);
         energies.push(kinetic_energy(&sim));
     }
     assert!(sim.finished());
@@ -162,25 +164,31 @@ fn ten_viscous_times_leave_profile_energy_and_mass_steady() {
 #[test]
 fn a_tall_dam_break_survives_the_impact_on_the_far_wall() {
     let c = case("stability/dam_break_tall.toml", &[]);
-    let sim = run(&c);
-    let s = sim.summary();
-    let (a, tank) = match c.geometry {
-        sph_core::config::Geometry::DamBreak {
-            column_width,
-            column_height,
-            tank_length,
-            ..
-        } => {
-            assert!(column_height.unwrap() >= 4.0 * column_width);
-            (column_width, tank_length)
+    let (a, height) = (0.05715, 0.2286);
+    let tank = c.domain.max[0];
+    assert!(c.blocks["column"].shape.max.as_ref().unwrap()[1] >= 4.0 * a && height >= 4.0 * a);
+    // the front (the largest x of a fluid particle) over the run
+    let mut sim = sph_core::AnySimulation::new(&c, "test").unwrap();
+    let mut reach = 0.0f64;
+    sim.run(f64::INFINITY, None, |v| {
+        if v.steps() % 20 == 0 {
+            let f = v.fields();
+            reach = f
+                .positions
+                .chunks(2)
+                .zip(&f.kind)
+                .filter(|(_, k)| **k == 0)
+                .fold(reach, |r, (x, _)| r.max(x[0]));
         }
-        _ => unreachable!(),
-    };
+        true
+    });
+    let s = sim.summary();
+    assert_eq!(s.status, sph_core::report::Status::Ok, "{:?}", s.diagnosis);
     // the front reached the far wall
-    let reach = sim.probe_samples().iter().map(|p| p.z).fold(0.0, f64::max);
     assert!(
-        reach * a >= tank - c.particles.spacing,
-        "front reached {reach} a, the wall is at {} a",
+        reach + 0.5 * c.particles.spacing >= tank - c.particles.spacing,
+        "front reached {} a, the wall is at {} a",
+        reach / a,
         tank / a
     );
     assert_eq!(s.particles_lost, 0);
@@ -242,8 +250,8 @@ fn the_energy_monitor_trips_where_too_long_a_step_feeds_the_dam_break() {
     let mut sim = sph_core::AnySimulation::new(&case("dam_break.toml", &unstable), "test").unwrap();
     sim.run(f64::INFINITY, None, |_| true);
     let s = sim.summary();
-    assert_eq!(s.status, "unstable");
-    assert_eq!(s.monitor, Some("energy"));
+    assert_eq!(s.status, sph_core::report::Status::Unstable);
+    assert_eq!(s.monitor, Some(Monitor::Energy));
     assert!(s.monitors.max_energy_growth.unwrap() > 0.05);
     let d = s.diagnosis.unwrap();
     assert!(d.contains("monitors.energy_growth") && d.contains("exceeds the acoustic"), "{d}");

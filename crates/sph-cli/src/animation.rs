@@ -177,8 +177,8 @@ mod tests {
         fn t_end(&self) -> f64 {
             1.0
         }
-        fn last_dt(&self) -> (f64, &'static str) {
-            (0.0, "fixed")
+        fn last_dt(&self) -> (f64, sph_core::integrate::Limit) {
+            (0.0, sph_core::integrate::Limit::None)
         }
         fn checkpoint(&self, _: &str) -> sph_core::Checkpoint {
             unreachable!("the animation takes no checkpoints")

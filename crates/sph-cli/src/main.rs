@@ -132,7 +132,7 @@ fn run(args: RunArgs) -> Result<ExitCode> {
     recording.finish(&sim)?;
     let mut summary = sim.summary();
     if interrupted {
-        summary.status = "interrupted".into();
+        summary.status = sph_core::report::Status::Interrupted;
     }
     if !quiet {
         for e in &summary.errors {

@@ -13,7 +13,7 @@ use std::path::Path;
 use anyhow::Result;
 use plotters::prelude::*;
 use sph_core::analytic::ChannelFlow;
-use sph_core::dam_break::{Series, martin_moyce_front, martin_moyce_height};
+use sph_core::column::{Series, martin_moyce_front, martin_moyce_height};
 use sph_core::{AnySimulation, Summary};
 
 use crate::chart::{self, Axes, Curve, Mark};
@@ -90,12 +90,12 @@ fn profiles(path: &Path, sim: &AnySimulation, case: &str) -> Result<()> {
 /// the case has no series).
 fn series_profile(sim: &AnySimulation, p: &sph_core::report::Profile) -> Vec<(f64, f64)> {
     match sim.reference() {
-        Some(flow) => {
-            let (ChannelFlow::Couette { width, .. } | ChannelFlow::Poiseuille { width, .. }) = flow;
+        Some(r) => {
+            let (ChannelFlow::Couette { width, .. } | ChannelFlow::Poiseuille { width, .. }) = r.flow;
             (0..=200)
                 .map(|k| {
                     let y = width * k as f64 / 200.0;
-                    (flow.velocity(y, p.time), y)
+                    (r.flow.velocity(y, p.time), r.lower + y)
                 })
                 .collect()
         }

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use serde_json::{Value, json};
-use sph_core::config::{IntegratorKind, case_name};
+use sph_core::config::{IntegratorKind, WallModel, case_name};
+use sph_core::integrate::Limit;
+use sph_core::report::Status;
 use sph_core::{AnySimulation, Summary};
 
 use crate::chart::has_font;
@@ -50,14 +52,14 @@ pub struct Args {
     quiet: bool,
 }
 
-const WALLS: [&str; 3] = ["fixed_particles", "mirror", "lennard_jones"];
+const WALLS: [WallModel; 3] = [WallModel::FixedParticles, WallModel::Mirror, WallModel::LennardJones];
 const INTEGRATORS: [IntegratorKind; 2] = [IntegratorKind::PredictorCorrector, IntegratorKind::Rk4];
 
 /// The result for one integrator and wall treatment.
 struct Row {
     integrator: &'static str,
-    walls: String,
-    limited_by: &'static str,
+    walls: WallModel,
+    limited_by: Limit,
     limit: f64,
     coefficient: f64,
     cfl_stable: f64,
@@ -66,8 +68,8 @@ struct Row {
 }
 
 /// The coefficient of a limit: dt = coefficient × (h/c₀, h²/ν, √(h/|f|) or 1/ω).
-fn coefficient(limit: &str) -> f64 {
-    if limit == "viscous" { 0.125 } else { 0.25 }
+fn coefficient(limit: Limit) -> f64 {
+    if limit == Limit::Viscous { 0.125 } else { 0.25 }
 }
 
 /// The largest factor in (0, max] such that `stable` holds, by bisection to `tol`: (stable,
@@ -127,7 +129,7 @@ fn write_json(path: &Path, args: &Args, rows: &[Row]) -> Result<()> {
         .iter()
         .map(|r| {
             json!({
-                "integrator": r.integrator, "walls": r.walls, "limited_by": r.limited_by,
+                "integrator": r.integrator, "walls": r.walls.name(), "limited_by": r.limited_by.name(),
                 "limit": r.limit, "coefficient": r.coefficient, "cfl_stable": r.cfl_stable,
                 "cfl_unstable": r.cfl_unstable, "dt_stable": r.cfl_stable * r.limit,
                 "coefficient_stable": r.cfl_stable * r.coefficient, "runs": r.runs,
@@ -168,7 +170,7 @@ fn plot(path: &Path, rows: &[Row], max_cfl: f64) -> Result<()> {
         match rows.get(i as usize) {
             Some(r) if (x - i).abs() < 1e-9 && i >= 0.0 => {
                 let integrator = if r.integrator == "rk4" { "rk4" } else { "p-c" };
-                format!("{integrator} / {}", r.walls.replace("fixed_particles", "fixed"))
+                format!("{integrator} / {}", r.walls.name().replace("fixed_particles", "fixed"))
             }
             _ => String::new(),
         }
@@ -234,11 +236,14 @@ pub fn run(args: Args) -> Result<bool> {
             let (cfl_stable, cfl_unstable, runs) = bisect(args.max_cfl, args.tolerance, |cfl| {
                 let mut trial_set = set.clone();
                 trial_set.push(format!("time.cfl={cfl}"));
-                Ok(trial(&args.case, &trial_set, args.steps)?.status == "ok")
+                Ok(matches!(
+                    trial(&args.case, &trial_set, args.steps)?.status,
+                    Status::Ok | Status::Stopped
+                ))
             })?;
             let row = Row {
                 integrator: integrator.name(),
-                walls: walls.to_string(),
+                walls,
                 limited_by,
                 limit,
                 coefficient: coefficient(limited_by),

@@ -43,7 +43,7 @@ fn run_writes_summary_and_profiles() {
     }
     assert_eq!(s["status"], "ok");
     assert_eq!(s["case"], "poiseuille");
-    assert_eq!(s["particles"]["fluid"], 20 * 12);
+    assert_eq!(s["particles"]["fluid"], 20 * 8);
     assert_eq!(s["errors"].as_array().unwrap().len(), 2);
     assert_eq!(s["errors"][0]["field"], "u");
     let passes: Vec<&str> = s["passes"].as_array().unwrap().iter().map(|p| p.as_str().unwrap()).collect();
@@ -65,6 +65,7 @@ fn bare_case_argument_runs_and_max_steps_stops() {
     assert!(status.success());
     let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["steps"], 5);
+    assert_eq!(s["status"], "stopped");
     let passes = s["passes"].to_string();
     assert!(
         !passes.contains("body_force") && !passes.contains("gravity") && !passes.contains("lennard_jones"),
@@ -152,8 +153,8 @@ fn bad_case_files_are_refused_naming_file_line_and_key() {
     assert!(e.contains("fluid.colour") && e.contains("unknown field"), "{e}");
     let e = refused("huge", Ok("cases/dam_break.toml"), &["--set", "particles.spacing=1e-6"]);
     assert!(e.contains("particles.spacing") && e.contains("memory"), "{e}");
-    let e = refused("overlap", Ok("cases/dam_break.toml"), &["--set", "geometry.tank_length=0.05"]);
-    assert!(e.contains("geometry.tank_length") && e.contains("longer than the column"), "{e}");
+    let e = refused("outside", Ok("cases/dam_break.toml"), &["--set", "blocks.column.max=[0.5, 0.1143]"]);
+    assert!(e.contains("blocks.column") && e.contains("outside the domain"), "{e}");
 }
 
 #[test]
@@ -178,7 +179,7 @@ fn an_output_folder_that_cannot_be_made_is_refused_before_the_run() {
 #[test]
 fn stability_brackets_the_largest_stable_cfl_per_integrator_and_walls() {
     let out = tmp("stability");
-    let coarse = ["--set", "particles.spacing=0.1"];
+    let coarse = common::POISEUILLE_L10;
     let steps = "300";
     let status = sph()
         .args([

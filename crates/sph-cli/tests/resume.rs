@@ -54,9 +54,15 @@ fn whole_and_resumed(name: &str, case: &str, set: &[&str], k: &str) -> (std::pat
 }
 
 /// A coarse, short Poiseuille flow (192 particles, dt ≈ 3e-3 s) with its background grid.
-const CHANNEL: [&str; 8] = [
+const CHANNEL: [&str; 14] = [
     "--set",
     "particles.spacing=0.1",
+    "--set",
+    "domain.max=[1.2, 1.0]",
+    "--set",
+    "blocks.fluid.max=[1.2, 1.0]",
+    "--set",
+    "boundaries.plates.max=[1.2, 1.0]",
     "--set",
     "time.t_end=0.6",
     "--set",

@@ -17,6 +17,14 @@ fn sph(out: &Path, extra: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_sph"));
     c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
     c.args(["run", "cases/poiseuille.toml", "--quiet", "--set", "particles.spacing=0.1"]);
+    c.args([
+        "--set",
+        "domain.max=[1.2, 1.0]",
+        "--set",
+        "blocks.fluid.max=[1.2, 1.0]",
+        "--set",
+        "boundaries.plates.max=[1.2, 1.0]",
+    ]);
     c.args(["--set", "time.t_end=0.5", "--set", "reference.times=[0.5]", "--out"])
         .arg(out);
     for e in extra {
@@ -204,6 +212,16 @@ fn a_3d_run_has_z_and_a_3d_mesh() {
         .arg(&out);
     for s in [
         "dimension=3",
+        "domain.min=[0.0, 0.0, 0.0]",
+        "domain.max=[3.0, 1.0, 3.0]",
+        "domain.periodic=[true, false, true]",
+        "blocks.fluid.min=[0.0, 0.0, 0.0]",
+        "blocks.fluid.max=[3.0, 1.0, 3.0]",
+        "boundaries.lower_plate.min=[0.0, 0.0, 0.0]",
+        "boundaries.lower_plate.max=[3.0, 1.0, 3.0]",
+        "boundaries.upper_plate.min=[0.0, 0.0, 0.0]",
+        "boundaries.upper_plate.max=[3.0, 1.0, 3.0]",
+        "boundaries.upper_plate.motion.velocity=[1.0, 0.0, 0.0]",
         "particles.spacing=0.25",
         "averaging.cell_size=0.25",
         "averaging.t_start=0.0",

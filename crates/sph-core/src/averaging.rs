@@ -202,9 +202,10 @@ impl<const D: usize> BackgroundGrid<D> {
             .collect()
     }
 
-    /// A profile along `axis` of the latest space averages (or the time averages), each row the
-    /// mean over the non-empty cells at that coordinate.
-    pub fn profile(&self, axis: usize, time_average: bool) -> Vec<ProfilePoint> {
+    /// A profile along `axis` of the latest space averages (or the time averages) of the
+    /// velocity's `component`, density and pressure, each row the mean over the non-empty cells
+    /// at that coordinate.
+    pub fn profile(&self, axis: usize, component: usize, time_average: bool) -> Vec<ProfilePoint> {
         let cells = if time_average {
             self.time_averages()
         } else {
@@ -215,7 +216,7 @@ impl<const D: usize> BackgroundGrid<D> {
         for (i, (_, c)) in cells.iter().enumerate() {
             if c.count > 0.0 {
                 let r = &mut rows[self.coords(i)[axis]];
-                r.0 += c.u[0];
+                r.0 += c.u[component];
                 r.1 += c.rho;
                 r.2 += c.p;
                 r.3 += c.count;
@@ -283,7 +284,7 @@ mod tests {
         assert_eq!(cells[0].1.rho, 1001.0);
         assert_eq!(cells[3].1.u[0], 5.0);
         assert_eq!(cells[1].1.count, 0.0);
-        let prof = g.profile(1, false);
+        let prof = g.profile(1, 0, false);
         assert_eq!(prof.len(), 2);
         assert!((prof[0].coord - 0.25).abs() < 1e-15 && prof[0].u == 2.0);
         p.vel[2][0] = 7.0;
@@ -291,6 +292,6 @@ mod tests {
         g.sample(&p, 2.0);
         assert_eq!(g.samples(), 2);
         assert_eq!(g.time_averages()[3].1.u[0], 7.0);
-        assert_eq!(g.profile(1, true)[1].u, 7.0);
+        assert_eq!(g.profile(1, 0, true)[1].u, 7.0);
     }
 }

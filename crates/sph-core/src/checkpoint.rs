@@ -16,7 +16,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::averaging::GridState;
-use crate::dam_break::Sample;
+use crate::column::Sample;
 use crate::monitors::Peaks;
 use crate::report::{ErrorRecord, Profile};
 use crate::{AnySimulation, Case, Error, Result};
@@ -38,12 +38,12 @@ pub struct Checkpoint {
     pub(crate) profiles: Vec<Profile>,
     pub(crate) next_report: usize,
     pub(crate) diagnosis: Option<String>,
-    pub(crate) tripped: Option<String>,
+    pub(crate) tripped: Option<crate::monitors::Monitor>,
     pub(crate) wall_seconds: f64,
     #[serde(with = "any_f64")]
     pub(crate) dt_min: f64,
     pub(crate) dt_max: f64,
-    pub(crate) limited_by: String,
+    pub(crate) limited_by: crate::integrate::Limit,
     pub(crate) last_dt: f64,
     pub(crate) averaging: Option<GridState>,
     pub(crate) profile_grid: Option<GridState>,

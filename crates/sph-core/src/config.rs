@@ -2,7 +2,11 @@
 //! keys it does not know. [`Case::validate`] checks ranges; the scene builder turns a checked
 //! case into objects.
 
+mod scene;
+
 use serde::{Deserialize, Serialize};
+
+pub use scene::*;
 
 use crate::error::{Error, Result};
 
@@ -17,10 +21,18 @@ pub struct Case {
     #[serde(default = "default_dimension")]
     pub dimension: usize,
     pub fluid: Fluid,
-    pub geometry: Geometry,
     pub particles: ParticleSpacing,
+    pub domain: DomainTable,
+    /// The fluid, in name order.
+    #[serde(default)]
+    pub blocks: Named<Block>,
+    /// The walls, in name order.
+    #[serde(default)]
+    pub boundaries: Named<Boundary>,
     #[serde(default)]
     pub forces: Forces,
+    /// The wall treatment of every boundary that sets none itself (default: fixed particles).
+    #[serde(default)]
     pub walls: Walls,
     pub time: Time,
     /// Compare with an analytic solution at given times.
@@ -185,47 +197,6 @@ fn default_gamma() -> f64 {
     7.0
 }
 
-/// `[geometry]`: where the fluid and the walls are.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum Geometry {
-    /// Fluid between two plates at y = 0 and y = `width`, periodic along x (and z in 3D).
-    Channel {
-        /// Plate separation L (m); a whole number of spacings.
-        width: f64,
-        /// Periodic length along x (m), rounded to whole spacings (default 12 spacings).
-        #[serde(default)]
-        length: Option<f64>,
-        /// Periodic depth along z in 3D (m) (default: as `length`).
-        #[serde(default)]
-        depth: Option<f64>,
-        /// x-velocity of the upper plate (m/s), started at t = 0 (Couette flow).
-        #[serde(default)]
-        top_wall_velocity: f64,
-    },
-    /// A water column of width a against the back wall (x = 0) of an open tank with a floor
-    /// (y = 0) and a far wall (x = `tank_length`); 2D.
-    DamBreak {
-        /// Column width a (m); a whole number of spacings.
-        column_width: f64,
-        /// Column height (m) (default 2a, Martin & Moyce's n² = 2).
-        #[serde(default)]
-        column_height: Option<f64>,
-        /// Distance from the back wall to the far wall (m).
-        tank_length: f64,
-        /// Height of the side walls (m) (default twice the column height).
-        #[serde(default)]
-        tank_height: Option<f64>,
-        /// Start from hydrostatic density, p = ρ₀ g (H − y), rather than ρ₀ (default true).
-        #[serde(default = "yes")]
-        hydrostatic: bool,
-    },
-}
-
-fn yes() -> bool {
-    true
-}
-
 /// `[particles]`: resolution.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -311,6 +282,55 @@ pub enum Walls {
     },
 }
 
+impl Default for Walls {
+    fn default() -> Self {
+        Self::FixedParticles {
+            layers: None,
+            no_slip: NoSlipModel::default(),
+            beta_max: default_beta_max(),
+            suction: None,
+            pressure: WallPressure::default(),
+            backstop: false,
+        }
+    }
+}
+
+/// The wall models, without their options.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum WallModel {
+    FixedParticles,
+    Mirror,
+    LennardJones,
+}
+
+impl WallModel {
+    /// The name used in case files and outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::FixedParticles => "fixed_particles",
+            Self::Mirror => "mirror",
+            Self::LennardJones => "lennard_jones",
+        }
+    }
+}
+
+impl Walls {
+    /// The model.
+    pub fn model(&self) -> WallModel {
+        match self {
+            Self::FixedParticles { .. } => WallModel::FixedParticles,
+            Self::Mirror { .. } => WallModel::Mirror,
+            Self::LennardJones { .. } => WallModel::LennardJones,
+        }
+    }
+
+    /// The model's name.
+    pub fn name(&self) -> &'static str {
+        self.model().name()
+    }
+}
+
 fn default_beta_max() -> f64 {
     6.0
 }
@@ -319,6 +339,35 @@ fn default_p1() -> i32 {
 }
 fn default_p2() -> i32 {
     4
+}
+
+impl Walls {
+    /// Range checks; `at` is the table's dotted name.
+    pub fn check(&self, at: &str) -> Result<()> {
+        match self {
+            Walls::FixedParticles { layers, beta_max, .. } => {
+                if *layers == Some(0) {
+                    return Err(Error::invalid(&format!("{at}.layers"), 0, "needs at least one layer"));
+                }
+                if beta_max.is_nan() || *beta_max < 1.0 {
+                    return Err(Error::invalid(&format!("{at}.beta_max"), beta_max, "must be ≥ 1"));
+                }
+            }
+            Walls::Mirror { .. } => {}
+            Walls::LennardJones { strength, r0, p1, p2 } => {
+                if let Some(s) = strength {
+                    positive(&format!("{at}.strength"), *s)?;
+                }
+                if let Some(r) = r0 {
+                    positive(&format!("{at}.r0"), *r)?;
+                }
+                if p1 <= p2 || *p2 < 1 {
+                    return Err(Error::invalid(&format!("{at}.p1"), p1, format!("needs p1 > p2 ≥ 1 (p2 = {p2})")));
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// How fixed wall particles get their pressure.
@@ -390,6 +439,9 @@ impl IntegratorKind {
 pub struct Reference {
     /// "couette", "poiseuille" or "martin_moyce".
     pub solution: Solution,
+    /// Martin & Moyce: the block that is the collapsing column.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub column: Option<String>,
     /// Times (s) at which errors and profiles are reported (channel flows).
     #[serde(default)]
     pub times: Vec<f64>,
@@ -461,6 +513,7 @@ impl Case {
     /// Reads a case from TOML text, then applies `overrides` (dotted key, TOML value) in order.
     pub fn from_toml(text: &str, overrides: &[(String, String)]) -> Result<Self> {
         let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Parse(e.to_string()))?;
+        check_keys(&table).map_err(|e| e.located(text, &[]))?;
         // the file alone first, so that its errors point at its lines
         let mut case: Case = toml::from_str(text).map_err(|e| Error::Parse(e.to_string()))?;
         let origin = Origin {
@@ -475,6 +528,7 @@ impl Case {
         for (key, value) in overrides {
             set_dotted(&mut table, key, value)?;
         }
+        check_keys(&table)?;
         let mut case: Case = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
             let keys: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
             Error::Override {
@@ -522,7 +576,7 @@ impl Case {
                 ));
             }
         }
-        let dx = positive("particles.spacing", self.particles.spacing)?;
+        positive("particles.spacing", self.particles.spacing)?;
         positive("particles.smoothing_ratio", self.particles.smoothing_ratio)?;
         if self.particles.smoothing_ratio < 1.0 {
             return Err(Error::invalid(
@@ -531,106 +585,13 @@ impl Case {
                 "h must be at least the spacing (ratio ≥ 1), or particles lose their neighbours",
             ));
         }
-        match &self.geometry {
-            Geometry::DamBreak {
-                column_width,
-                column_height,
-                tank_length,
-                tank_height,
-                ..
-            } => {
-                let a = positive("geometry.column_width", *column_width)?;
-                let h = positive("geometry.column_height", column_height.unwrap_or(2.0 * a))?;
-                if positive("geometry.tank_length", *tank_length)? <= a + 2.0 * dx {
-                    return Err(Error::invalid(
-                        "geometry.tank_length",
-                        tank_length,
-                        format!("the tank must be longer than the column (geometry.column_width = {a})"),
-                    ));
-                }
-                if positive("geometry.tank_height", tank_height.unwrap_or(2.0 * h))? < h {
-                    return Err(Error::invalid(
-                        "geometry.tank_height",
-                        tank_height.unwrap_or(0.0),
-                        format!("the walls must be at least as high as the column ({h})"),
-                    ));
-                }
-                match &self.forces.gravity {
-                    Some(g) if g.len() == self.dimension && g[1] < 0.0 => {}
-                    _ => {
-                        return Err(Error::invalid(
-                            "forces.gravity",
-                            format!("{:?}", self.forces.gravity),
-                            "a dam break needs gravity along −y, e.g. [0.0, -9.81]",
-                        ));
-                    }
-                }
-            }
-            Geometry::Channel {
-                width,
-                length,
-                depth,
-                top_wall_velocity,
-            } => {
-                let w = positive("geometry.width", *width)?;
-                let n = (w / dx).round();
-                if n < 2.0 || (n * dx - w).abs() > 1e-6 * w {
-                    return Err(Error::invalid(
-                        "particles.spacing",
-                        dx,
-                        format!("must divide geometry.width = {w} into a whole number (≥ 2) of spacings"),
-                    ));
-                }
-                if let Some(l) = length {
-                    positive("geometry.length", *l)?;
-                }
-                if let Some(d) = depth {
-                    positive("geometry.depth", *d)?;
-                    if self.dimension == 2 {
-                        return Err(Error::invalid("geometry.depth", d, "only a 3D channel has a depth"));
-                    }
-                }
-                if !top_wall_velocity.is_finite() {
-                    return Err(Error::invalid("geometry.top_wall_velocity", top_wall_velocity, "must be finite"));
-                }
-            }
-        }
+        self.check_scene()?;
         for (key, v) in [("forces.body", &self.forces.body), ("forces.gravity", &self.forces.gravity)] {
             if let Some(v) = v {
-                if v.len() != self.dimension {
-                    return Err(Error::invalid(
-                        key,
-                        format!("{v:?}"),
-                        format!("needs {} components (dimension = {})", self.dimension, self.dimension),
-                    ));
-                }
-                if v.iter().any(|x| !x.is_finite()) {
-                    return Err(Error::invalid(key, format!("{v:?}"), "components must be finite"));
-                }
+                vector(key, v, self.dimension)?;
             }
         }
-        match &self.walls {
-            Walls::FixedParticles { layers, beta_max, .. } => {
-                if *layers == Some(0) {
-                    return Err(Error::invalid("walls.layers", 0, "needs at least one layer"));
-                }
-                if beta_max.is_nan() || *beta_max < 1.0 {
-                    return Err(Error::invalid("walls.beta_max", beta_max, "must be ≥ 1"));
-                }
-            }
-            Walls::Mirror { .. } => {}
-            Walls::LennardJones { strength, r0, p1, p2 } => {
-                if let Some(s) = strength {
-                    positive("walls.strength", *s)?;
-                }
-                if let Some(r) = r0 {
-                    positive("walls.r0", *r)?;
-                }
-                if p1 <= p2 || *p2 < 1 {
-                    return Err(Error::invalid("walls.p1", p1, format!("needs p1 > p2 ≥ 1 (p2 = {p2})")));
-                }
-            }
-        }
+        self.walls.check("walls")?;
         non_negative("stabilisation.artificial_viscosity", self.stabilisation.artificial_viscosity)?;
         non_negative("stabilisation.density_diffusion", self.stabilisation.density_diffusion)?;
         let m = &self.monitors;
@@ -650,13 +611,26 @@ impl Case {
         }
         positive("time.cfl", t.cfl)?;
         if let Some(r) = &self.reference {
-            let dam = matches!(self.geometry, Geometry::DamBreak { .. });
-            if dam != (r.solution == Solution::MartinMoyce) {
-                return Err(Error::invalid(
-                    "reference.solution",
-                    format!("{:?}", r.solution),
-                    "martin_moyce goes with the dam_break geometry, couette and poiseuille with the channel",
-                ));
+            let dam = r.solution == Solution::MartinMoyce;
+            match (&r.column, dam) {
+                (Some(c), false) => {
+                    return Err(Error::invalid(
+                        "reference.column",
+                        format!("\"{c}\""),
+                        "only martin_moyce takes a column",
+                    ));
+                }
+                (None, true) => {
+                    return Err(Error::invalid(
+                        "reference.column",
+                        "(missing)",
+                        "martin_moyce needs the block that is the column",
+                    ));
+                }
+                (Some(c), true) if !self.blocks.contains_key(c) => {
+                    return Err(Error::invalid("reference.column", format!("\"{c}\""), "names no block"));
+                }
+                _ => {}
             }
             if let Some(i) = r.sample_interval {
                 positive("reference.sample_interval", i)?;

@@ -276,7 +276,7 @@ pub fn run_study(study: &Study, mut on_row: impl FnMut(&Row) -> bool) -> Result<
                     steps: summary.steps,
                     wall_seconds: summary.wall_seconds,
                     errors: error_columns(&summary),
-                    status: summary.status,
+                    status: summary.status.name().to_string(),
                 };
                 if !on_row(&row) {
                     return Err(StudyError::Stopped);

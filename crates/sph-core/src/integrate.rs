@@ -68,16 +68,41 @@ impl Limits {
         }
     }
 
-    /// The smallest limit and its name.
-    pub fn min(&self) -> (f64, &'static str) {
+    /// The smallest limit and which it is.
+    pub fn min(&self) -> (f64, Limit) {
         [
-            (self.acoustic, "acoustic"),
-            (self.viscous, "viscous"),
-            (self.force, "force"),
-            (self.wall, "wall"),
+            (self.acoustic, Limit::Acoustic),
+            (self.viscous, Limit::Viscous),
+            (self.force, Limit::Force),
+            (self.wall, Limit::Wall),
         ]
         .into_iter()
-        .fold((f64::INFINITY, "none"), |best, l| if l.0 < best.0 { l } else { best })
+        .fold((f64::INFINITY, Limit::None), |best, l| if l.0 < best.0 { l } else { best })
+    }
+}
+
+/// The stability limits, and `None` before an adaptive step has been taken.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Limit {
+    #[default]
+    None,
+    Acoustic,
+    Viscous,
+    Force,
+    Wall,
+}
+
+impl Limit {
+    /// The name used in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Acoustic => "acoustic",
+            Self::Viscous => "viscous",
+            Self::Force => "force",
+            Self::Wall => "wall",
+        }
     }
 }
 
@@ -117,9 +142,9 @@ mod tests {
     #[test]
     fn limits_pick_the_smallest() {
         let l = Limits::new(0.01, 10.0, 1e-6, 0.0, f64::INFINITY);
-        assert_eq!(l.min(), (2.5e-4, "acoustic"));
+        assert_eq!(l.min(), (2.5e-4, Limit::Acoustic));
         let l = Limits::new(0.01, 10.0, 1.0, 0.0, f64::INFINITY);
-        assert_eq!(l.min().1, "viscous");
+        assert_eq!(l.min().1, Limit::Viscous);
         assert_eq!(Limits::new(0.01, 1e-9, 0.0, 0.0, f64::INFINITY).force, f64::INFINITY);
     }
 }

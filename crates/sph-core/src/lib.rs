@@ -33,12 +33,11 @@
 pub mod analytic;
 pub mod averaging;
 pub mod checkpoint;
+pub mod column;
 pub mod config;
 pub mod convergence;
-pub mod dam_break;
 pub mod domain;
 pub mod error;
-pub mod geometry;
 pub mod grid;
 pub mod integrate;
 pub mod kernel;
@@ -46,6 +45,7 @@ pub mod monitors;
 pub mod neighbours;
 pub mod particles;
 pub mod physics;
+pub mod reference;
 pub mod report;
 pub mod scene;
 pub mod simulation;
@@ -55,6 +55,25 @@ pub use config::Case;
 pub use error::{Error, Result};
 pub use report::Summary;
 pub use simulation::Simulation;
+
+/// Modes and statuses print as their names.
+macro_rules! display_by_name {
+    ($($t:ty),*) => {
+        $(impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        })*
+    };
+}
+
+display_by_name!(
+    config::WallModel,
+    config::IntegratorKind,
+    report::Status,
+    monitors::Monitor,
+    integrate::Limit
+);
 
 /// A simulation in 2 or 3 dimensions, as the case says.
 pub enum AnySimulation {
@@ -163,16 +182,16 @@ impl AnySimulation {
 
     /// A profile along y of the background grid's averages.
     pub fn averaged_profile(&self, time_average: bool) -> Option<Vec<averaging::ProfilePoint>> {
-        both!(self, s => s.averaging().map(|g| g.profile(1, time_average)))
+        both!(self, s => s.averaging().map(|g| g.profile(1, 0, time_average)))
     }
 
     /// Front and height measurements (dam break).
-    pub fn probe_samples(&self) -> &[dam_break::Sample] {
+    pub fn probe_samples(&self) -> &[column::Sample] {
         both!(self, s => s.probe_samples())
     }
 
-    /// The reference solution, if the case has one.
-    pub fn reference(&self) -> Option<analytic::ChannelFlow> {
+    /// The channel series, if the case compares with one.
+    pub fn reference(&self) -> Option<&reference::ChannelReference> {
         both!(self, s => s.reference())
     }
 
@@ -191,7 +210,7 @@ pub trait View {
     /// The case's end time.
     fn t_end(&self) -> f64;
     /// The last step's dt and the limit that set it.
-    fn last_dt(&self) -> (f64, &'static str);
+    fn last_dt(&self) -> (f64, integrate::Limit);
     /// The particle fields, fluid and wall, in creation order.
     fn fields(&self) -> Fields;
     /// A checkpoint of the run now; `case` is the [`checkpoint::case_text`] of its case.
@@ -211,7 +230,7 @@ impl<const D: usize> View for Simulation<D> {
         self.t_end()
     }
 
-    fn last_dt(&self) -> (f64, &'static str) {
+    fn last_dt(&self) -> (f64, integrate::Limit) {
         self.last_dt()
     }
 

@@ -78,11 +78,46 @@ pub struct Peaks {
     pub max_energy_growth: Option<f64>,
 }
 
+/// What can stop a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Monitor {
+    /// A non-finite or non-positive field.
+    NonFinite,
+    /// A fluid particle beyond the grids (the domain and its walls' margin).
+    Domain,
+    Density,
+    Mach,
+    Energy,
+}
+
+impl Monitor {
+    /// The name used in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::NonFinite => "non_finite",
+            Self::Domain => "domain",
+            Self::Density => "density",
+            Self::Mach => "mach",
+            Self::Energy => "energy",
+        }
+    }
+
+    /// The `[monitors]` key of its bound, if it has one.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Density => "density_deviation",
+            Self::Mach => "mach",
+            Self::Energy => "energy_growth",
+            Self::NonFinite | Self::Domain => "",
+        }
+    }
+}
+
 /// A monitor beyond its bound.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trip {
-    /// "density", "mach" or "energy".
-    pub monitor: &'static str,
+    pub monitor: Monitor,
     /// What was measured, where.
     pub what: String,
     pub value: f64,
@@ -115,7 +150,7 @@ impl<const D: usize> Monitors<D> {
         let mut trips = Vec::new();
         if dev > self.density_deviation {
             trips.push(Trip {
-                monitor: "density",
+                monitor: Monitor::Density,
                 what: format!("|ρ/ρ₀ − 1| of {} (ρ = {:.6e})", at(i_dev), p.rho[i_dev]),
                 value: dev,
                 bound: self.density_deviation,
@@ -123,7 +158,7 @@ impl<const D: usize> Monitors<D> {
         }
         if mach > self.mach {
             trips.push(Trip {
-                monitor: "mach",
+                monitor: Monitor::Mach,
                 what: format!("|v|/c₀ of {} (|v| = {:.6e} m/s)", at(i_mach), p.vel[i_mach].norm()),
                 value: mach,
                 bound: self.mach,
@@ -134,7 +169,7 @@ impl<const D: usize> Monitors<D> {
             peaks.max_energy_growth = Some(peaks.max_energy_growth.map_or(growth, |g| g.max(growth)));
             if growth > self.energy_growth {
                 trips.push(Trip {
-                    monitor: "energy",
+                    monitor: Monitor::Energy,
                     what: "growth (E − E₀)/E_ref of the mechanical energy of the fluid".into(),
                     value: growth,
                     bound: self.energy_growth,
@@ -203,7 +238,10 @@ mod tests {
         p.rho[2] = 1150.0;
         p.vel[3][1] = 6.0;
         let trips = monitors(None).check(&p, 4, &mut peaks);
-        assert_eq!(trips.iter().map(|t| t.monitor).collect::<Vec<_>>(), ["density", "mach"]);
+        assert_eq!(
+            trips.iter().map(|t| t.monitor).collect::<Vec<_>>(),
+            [Monitor::Density, Monitor::Mach]
+        );
         assert!(trips[0].what.contains("particle 2") && (trips[0].value - 0.15).abs() < 1e-12);
         assert!(trips[1].what.contains("particle 3"), "{}", trips[1].what);
         assert_eq!(peaks.max_density_deviation, trips[0].value);
@@ -230,7 +268,7 @@ mod tests {
         // 12 J more: growth 0.2
         p.vel[3][0] = 84f64.sqrt();
         let trips = monitors.check(&p, 4, &mut peaks);
-        assert_eq!(trips[0].monitor, "energy");
+        assert_eq!(trips[0].monitor, Monitor::Energy);
         assert!((trips[0].value - 0.2).abs() < 1e-12);
         assert!(EnergyBudget::new(&column(0.0), 4, Vector::zeros()).is_none());
     }

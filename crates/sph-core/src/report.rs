@@ -7,6 +7,37 @@ use serde::{Deserialize, Serialize};
 pub struct Counts {
     pub fluid: usize,
     pub wall: usize,
+    /// Fluid particles of the blocks removed where they overlapped a wall.
+    pub removed: usize,
+}
+
+/// How a run ended (or stands).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// It reached its end time.
+    Ok,
+    /// It stopped before its end time on a step limit (or has not reached it yet).
+    Stopped,
+    /// Ctrl-C stopped it.
+    Interrupted,
+    /// SIGTERM or SIGHUP stopped it.
+    Terminated,
+    /// A monitor stopped it.
+    Unstable,
+}
+
+impl Status {
+    /// The name used in summary.json.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ok => "ok",
+            Self::Stopped => "stopped",
+            Self::Interrupted => "interrupted",
+            Self::Terminated => "terminated",
+            Self::Unstable => "unstable",
+        }
+    }
 }
 
 /// An error against the reference at one time:
@@ -44,7 +75,7 @@ pub struct StepStats {
     pub min: f64,
     pub max: f64,
     /// Which limit set the last adaptive step.
-    pub limited_by: &'static str,
+    pub limited_by: crate::integrate::Limit,
     pub limits: crate::integrate::Limits,
 }
 
@@ -60,14 +91,13 @@ pub struct Summary {
     /// The time reached.
     pub time: f64,
     pub wall_seconds: f64,
-    /// "ok", or what went wrong.
-    pub status: String,
+    pub status: Status,
     /// Why a run stopped early, if it did.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diagnosis: Option<String>,
-    /// The monitor that stopped the run: "non_finite", "density", "mach" or "energy".
+    /// The monitor that stopped the run.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub monitor: Option<&'static str>,
+    pub monitor: Option<crate::monitors::Monitor>,
     /// Monitors beyond their bounds in a run with `monitors.action = "warn"`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
@@ -76,8 +106,8 @@ pub struct Summary {
     pub passes: Vec<String>,
     /// Particle-pair evaluations in the run.
     pub interactions: u64,
-    pub integrator: String,
-    pub walls: String,
+    pub integrator: crate::config::IntegratorKind,
+    pub walls: crate::config::WallModel,
     pub spacing: f64,
     pub smoothing_length: f64,
     pub sound_speed: f64,
@@ -92,12 +122,10 @@ pub struct Summary {
     /// The first crossings (at most [`MAX_CROSSINGS`]): which particle, when and where.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub wall_crossings: Vec<Crossing>,
-    /// RMS differences from an experiment over its range (dam break: "front", "height").
+    /// RMS differences from an experiment over its range (a collapsing column: "front",
+    /// "front_t3" for T ≤ 3, "height").
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub reference_errors: Vec<crate::dam_break::ReferenceError>,
-    /// RMS of the front against Martin & Moyce for T ≤ 3 (dam break).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub front_rms_t3: Option<f64>,
+    pub reference_errors: Vec<crate::column::ReferenceError>,
     /// 16 hex digits: FNV-1a (64 bit) of the final positions, velocities and densities of the
     /// fluid and wall particles in creation order ([`crate::Simulation::state_checksum`]).
     pub state_checksum: String,

@@ -1,25 +1,46 @@
-//! Turns a checked [`Case`] into a [`Simulation`]: the particles, and only the passes the
-//! scene's physics needs, decided once before the first step.
+//! Turns a checked [`Case`] into a [`Simulation`]: the case's tables become a scene (shapes,
+//! fluid blocks, boundaries with finite faces), the particles, and only the passes the scene's
+//! physics needs, decided once before the first step.
+//!
+//! Order of the particles: the fluid of each block in name order, then the wall particles of
+//! each boundary in name order (that is their creation order, which outputs keep); in the
+//! arrays the walls that move come before those that stay, so that only they are integrated.
 
-use crate::analytic::ChannelFlow;
+pub mod boundaries;
+pub mod fields;
+pub mod fill;
+mod passes;
+pub mod shapes;
+
+use boundaries::{Boundary, WallPlane};
+use fields::BlockFields;
+use passes::{LaminarTerm, NoSlipKind, pair_rates};
+use shapes::Shape;
+
 use crate::averaging::BackgroundGrid;
-use crate::config::{Case, Geometry, NoSlipModel, Solution, ViscousTerm, WallPressure, Walls};
-use crate::dam_break::Probe;
+use crate::column::Probe;
+use crate::config::{Case, NoSlipModel, ShapeKind, Solution, ViscousTerm, WallPressure, Walls};
+use crate::domain::Domain;
 use crate::error::{Error, Result};
-use crate::geometry::Layout;
 use crate::grid::Grid;
 use crate::integrate::{Limits, Tableau};
 use crate::kernel::{Kernel, Quartic};
 use crate::monitors::{EnergyBudget, Monitors};
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, NO_PLANE, Particles, Vector};
-use crate::physics::diffusion::{DensityDiffusion, MolteniColagrossi, NoDiffusion};
+use crate::physics::diffusion::MolteniColagrossi;
 use crate::physics::eos::Tait;
-use crate::physics::eta2;
-use crate::physics::rates::{PairRates, Rates};
-use crate::physics::viscosity::{Artificial, Inviscid, Laminar, MorrisViscosity, Viscosity};
-use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, MirrorNoSlip, Mirrors, Morris, WallVelocity};
+use crate::physics::viscosity::{Artificial, Laminar, MorrisViscosity};
+use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, MirrorNoSlip, Mirrors, Morris, Plane, SlidingWalls};
+use crate::reference::{ChannelReference, channel_reference, column_probe};
 use crate::simulation::{Parts, Simulation, TimeStep};
+
+/// The Verlet lists' skin as a fraction of the kernel support: lists about 20 % longer than
+/// the neighbours they hold (2D), rebuilt once a particle has moved 5 % of the support.
+pub const SKIN: f64 = 0.1;
+
+/// Most particles a case may ask for: about 200 bytes each stay well inside a 24 GiB machine.
+pub const MAX_PARTICLES: f64 = 5e7;
 
 fn vector<const D: usize>(v: &Option<Vec<f64>>) -> Option<Vector<D>> {
     v.as_ref()
@@ -27,96 +48,179 @@ fn vector<const D: usize>(v: &Option<Vec<f64>>) -> Option<Vector<D>> {
         .filter(|v| v.norm() > 0.0)
 }
 
-/// The velocity the viscous term sees at a wall.
-enum NoSlipKind<const D: usize> {
-    WallVelocity,
-    Morris(Morris<D>),
-    Mirror(MirrorNoSlip<D>),
+/// The fluid of the scene: positions, velocities, pressures, and how many were removed where
+/// they overlapped a wall.
+struct Fluid<const D: usize> {
+    particles: Vec<(Vector<D>, Vector<D>, f64)>,
+    removed: usize,
 }
 
-fn with_no_slip<const D: usize, V: Viscosity<D> + 'static, F: DensityDiffusion<D> + 'static>(
-    kernel: Quartic<D>,
-    viscosity: V,
-    diffusion: F,
-    no_slip: NoSlipKind<D>,
-) -> Box<dyn Rates<D>> {
-    let eta2 = eta2(kernel.h());
-    match no_slip {
-        NoSlipKind::WallVelocity => Box::new(PairRates {
-            kernel,
-            viscosity,
-            diffusion,
-            no_slip: WallVelocity,
-            eta2,
-        }),
-        NoSlipKind::Morris(no_slip) => Box::new(PairRates {
-            kernel,
-            viscosity,
-            diffusion,
-            no_slip,
-            eta2,
-        }),
-        NoSlipKind::Mirror(no_slip) => Box::new(PairRates {
-            kernel,
-            viscosity,
-            diffusion,
-            no_slip,
-            eta2,
-        }),
+/// Fills the blocks in name order, refusing blocks that overlap, and removes the fluid that
+/// overlaps a wall.
+fn fill_blocks<const D: usize>(
+    case: &Case,
+    boundaries: &[Boundary<D>],
+    fields: &[(String, Shape<D>, BlockFields<D>)],
+    origin: &Vector<D>,
+) -> Result<Fluid<D>> {
+    let dx = case.particles.spacing;
+    let mut fluid = Fluid {
+        particles: Vec::new(),
+        removed: 0,
+    };
+    for (i, (name, shape, f)) in fields.iter().enumerate() {
+        let points = fill::block_points(shape, dx, origin);
+        if points.is_empty() {
+            return Err(Error::invalid(
+                &format!("blocks.{name}.shape"),
+                "(set)",
+                format!("holds no particle on the lattice of particles.spacing = {dx}"),
+            ));
+        }
+        for x in points {
+            if let Some((other, _, _)) = fields[..i].iter().find(|(_, s, _)| s.contains(&x)) {
+                return Err(Error::invalid(
+                    &format!("blocks.{name}.shape"),
+                    "(set)",
+                    format!("overlaps block {other} (at {:?}): blocks may touch, not overlap", x.as_slice()),
+                ));
+            }
+            if fill::overlaps_wall(&x, boundaries, dx) {
+                fluid.removed += 1;
+            } else {
+                fluid.particles.push((x, f.velocity(&x), f.pressure(&x)));
+            }
+        }
+    }
+    if fluid.particles.is_empty() {
+        return Err(Error::invalid(
+            "blocks",
+            "(set)",
+            format!("no fluid is left: all {} particles of the blocks overlap a wall", fluid.removed),
+        ));
+    }
+    Ok(fluid)
+}
+
+/// The initial pressure of a wall particle: that of a hydrostatic block whose extent across
+/// gravity holds it, the block's sides that rest on a wall extended through that wall (so the
+/// walls a column stands on and leans against carry its weight); else 0.
+fn wall_pressure<const D: usize>(
+    x: &Vector<D>,
+    blocks: &[(String, Shape<D>, BlockFields<D>)],
+    boundaries: &[Boundary<D>],
+    up: Option<usize>,
+    dx: f64,
+) -> f64 {
+    let Some(up) = up else { return 0.0 };
+    let on_wall = |k: usize, at: f64, upper: bool| {
+        boundaries.iter().any(|b| {
+            b.faces
+                .iter()
+                .any(|f| f.axis == k && f.upper == upper && (b.face_plane(*f).point[k] - at).abs() < 0.5 * dx)
+        })
+    };
+    for (_, shape, f) in blocks.iter().filter(|b| b.2.hydrostatic()) {
+        let (lo, hi) = shape.bounds();
+        let within = (0..D)
+            .filter(|&k| k != up)
+            .all(|k| (x[k] >= lo[k] || on_wall(k, lo[k], false)) && (x[k] <= hi[k] || on_wall(k, hi[k], true)));
+        if within {
+            return f.pressure(x);
+        }
+    }
+    0.0
+}
+
+/// The wall treatment of a boundary: its own, which must be the scene's model (one model per
+/// scene), or the scene's.
+fn treatment<'a>(case: &'a Case, name: &str) -> Result<&'a Walls> {
+    let b = &case.boundaries[name];
+    match &b.walls {
+        Some(w) if std::mem::discriminant(w) != std::mem::discriminant(&case.walls) => Err(Error::invalid(
+            &format!("boundaries.{name}.walls.model"),
+            format!("\"{}\"", w.name()),
+            format!(
+                "a scene has one wall model ([walls] model = \"{}\"); a boundary may change its options only",
+                case.walls.name()
+            ),
+        )),
+        Some(w) => Ok(w),
+        None => Ok(&case.walls),
     }
 }
 
-fn with_artificial<const D: usize, V: Viscosity<D> + 'static>(
-    kernel: Quartic<D>,
-    laminar: V,
-    artificial: Option<Artificial>,
-    diffusion: Option<MolteniColagrossi<D>>,
-    no_slip: NoSlipKind<D>,
-) -> Box<dyn Rates<D>> {
-    match artificial {
-        Some(a) => with_diffusion(kernel, (laminar, a), diffusion, no_slip),
-        None => with_diffusion(kernel, laminar, diffusion, no_slip),
+/// The layers of fixed wall particles a treatment asks for (default: fill the support).
+fn layers(walls: &Walls, radius: f64, dx: f64) -> Option<usize> {
+    match walls {
+        Walls::FixedParticles { layers, .. } => Some(layers.unwrap_or((radius / dx - 1e-9).ceil() as usize)),
+        _ => None,
     }
 }
 
-fn with_diffusion<const D: usize, V: Viscosity<D> + 'static>(
-    kernel: Quartic<D>,
-    viscosity: V,
-    diffusion: Option<MolteniColagrossi<D>>,
-    no_slip: NoSlipKind<D>,
-) -> Box<dyn Rates<D>> {
-    match diffusion {
-        Some(d) => with_no_slip(kernel, viscosity, d, no_slip),
-        None => with_no_slip(kernel, viscosity, NoDiffusion, no_slip),
+/// Refuses a wall treatment that cannot serve a boundary, naming the key.
+fn check_treatment<const D: usize>(case: &Case, b: &Boundary<D>) -> Result<()> {
+    let moves_across = b.motion.is_some_and(|m| {
+        let v = m.velocity(0.0) + m.displacement(1.0);
+        b.solid() || b.planes().iter().any(|p| p.normal.dot(&v).abs() > 0.0)
+    });
+    let refuse = |key: &str, value: &str, why: String| Err(Error::invalid(key, value, why));
+    match treatment(case, &b.name)? {
+        Walls::Mirror { .. } if b.solid() => refuse(
+            "walls.model",
+            "\"mirror\"",
+            format!(
+                "mirror images serve the flat faces of a container; boundary {} is a solid {}: use fixed_particles or lennard_jones",
+                b.name,
+                shape_name(&b.shape)
+            ),
+        ),
+        Walls::Mirror { .. } | Walls::LennardJones { .. } if moves_across => refuse(
+            "walls.model",
+            &format!("\"{}\"", case.walls.name()),
+            format!(
+                "{} walls serve walls that keep their place (at rest, or sliding along themselves); boundary {} moves: use fixed_particles",
+                case.walls.name(),
+                b.name
+            ),
+        ),
+        Walls::FixedParticles {
+            no_slip: NoSlipModel::Morris,
+            ..
+        } if moves_across => refuse(
+            "walls.no_slip",
+            "\"morris\"",
+            format!(
+                "Morris's extrapolation needs walls that keep their place; boundary {} moves: set walls.no_slip = \"wall\"",
+                b.name
+            ),
+        ),
+        Walls::FixedParticles { backstop: true, .. } if b.solid() || moves_across => refuse(
+            "walls.backstop",
+            "true",
+            format!(
+                "the backstop serves the faces of containers at rest; boundary {} is not one",
+                b.name
+            ),
+        ),
+        _ => Ok(()),
     }
 }
 
-/// The laminar viscous term a case asks for.
-enum LaminarTerm {
-    None,
-    Monaghan(Laminar),
-    Morris(MorrisViscosity),
-}
-
-/// The pair loop specialised for the terms present.
-fn pair_rates<const D: usize>(
-    kernel: Quartic<D>,
-    laminar: LaminarTerm,
-    artificial: Option<Artificial>,
-    diffusion: Option<MolteniColagrossi<D>>,
-    no_slip: NoSlipKind<D>,
-) -> Box<dyn Rates<D>> {
-    match (laminar, artificial) {
-        (LaminarTerm::Monaghan(l), a) => with_artificial(kernel, l, a, diffusion, no_slip),
-        (LaminarTerm::Morris(l), a) => with_artificial(kernel, l, a, diffusion, no_slip),
-        (LaminarTerm::None, Some(a)) => with_diffusion(kernel, a, diffusion, no_slip),
-        (LaminarTerm::None, None) => with_diffusion(kernel, Inviscid, diffusion, no_slip),
+fn shape_name<const D: usize>(s: &Shape<D>) -> &'static str {
+    match s {
+        Shape::Box { .. } => ShapeKind::Box.name(),
+        Shape::Sphere { .. } => ShapeKind::Sphere.name(),
+        Shape::Cylinder { .. } => ShapeKind::Cylinder.name(),
     }
 }
 
-/// The Verlet lists' skin as a fraction of the kernel support: lists about 20 % longer than
-/// the neighbours they hold (2D), rebuilt once a particle has moved 5 % of the support.
-pub const SKIN: f64 = 0.1;
+/// The axis gravity acts along, if it acts along one.
+fn up_axis<const D: usize>(gravity: Option<Vector<D>>) -> Option<usize> {
+    let g = gravity?;
+    let k = g.iamax();
+    (0..D).all(|j| j == k || g[j] == 0.0).then_some(k)
+}
 
 /// Builds the simulation a case describes, in `D` dimensions.
 pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulation<D>> {
@@ -130,56 +234,134 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     let nu = case.fluid.viscosity;
     let eos = Tait::new(rho0, c0, case.fluid.gamma);
     let mass = rho0 * dx.powi(D as i32);
-    let layout = Layout::<D>::new(case, dx, radius)?;
-    let mut passes = vec!["equation_of_state".to_string()];
     let gravity = vector::<D>(&case.forces.gravity);
+    let periodic: [bool; D] = std::array::from_fn(|k| case.periodic()[k]);
+    let domain = Domain {
+        lo: Vector::<D>::from_iterator(case.domain.min.iter().copied()),
+        hi: Vector::<D>::from_iterator(case.domain.max.iter().copied()),
+        periodic,
+    };
+    let mut passes = vec!["equation_of_state".to_string()];
 
-    // a hydrostatic start: p = ρ₀ |g| (H − y) in the column and in the walls beside and below it
-    let hydrostatic = match case.geometry {
-        Geometry::DamBreak {
-            column_width,
-            column_height,
-            hydrostatic: true,
-            ..
-        } => {
-            let g = gravity.map_or(0.0, |g| g.norm());
-            Some((column_width, column_height.unwrap_or(2.0 * column_width), g))
-        }
-        _ => None,
-    };
-    let start_density = |x: &Vector<D>| match hydrostatic {
-        Some((a, height, g)) if x[0] <= a => eos.density(rho0 * g * (height - x[1]).max(0.0)),
-        _ => rho0,
-    };
+    let estimate: f64 = case
+        .blocks
+        .values()
+        .map(|b| {
+            let (lo, hi) = b.shape.bounds(D);
+            (0..D).map(|k| hi[k] - lo[k]).product::<f64>() / dx.powi(D as i32)
+        })
+        .sum();
+    if estimate > MAX_PARTICLES {
+        return Err(Error::invalid(
+            "particles.spacing",
+            dx,
+            format!("would make about {estimate:.2e} fluid particles, more than the {MAX_PARTICLES:.0e} this machine's memory holds"),
+        ));
+    }
+
+    let walls = &case.walls;
+    let mut boundaries = Vec::new();
+    for (name, table) in &case.boundaries {
+        let depth = layers(treatment(case, name)?, radius, dx).map_or(radius, |l| l as f64 * dx);
+        let b = Boundary::new(name, table, depth, periodic);
+        check_treatment(case, &b)?;
+        boundaries.push(b);
+    }
+    let blocks: Vec<(String, Shape<D>, BlockFields<D>)> = case
+        .blocks
+        .iter()
+        .map(|(name, b)| {
+            let shape = Shape::from_keys(&b.shape);
+            (name.clone(), shape, BlockFields::new(b, &shape, rho0, gravity))
+        })
+        .collect();
+    if let Some((name, _, _)) = blocks.iter().find(|b| b.2.hydrostatic() && gravity.is_none()) {
+        return Err(Error::invalid(
+            &format!("blocks.{name}.pressure"),
+            "\"hydrostatic\"",
+            "needs gravity: set forces.gravity",
+        ));
+    }
+    let fluid = fill_blocks(case, &boundaries, &blocks, &domain.lo)?;
 
     let mut particles = Particles::<D>::default();
-    for x in &layout.fluid {
-        particles.push(Kind::Fluid, *x, Vector::zeros(), start_density(x), mass, NO_PLANE);
+    for (x, v, p) in &fluid.particles {
+        particles.push(Kind::Fluid, *x, *v, eos.density(*p), mass, NO_PLANE);
     }
     let n_fluid = particles.len();
+
+    // the wall planes: a container's faces first, in order, then each wall particle's own
+    let mut planes: Vec<Plane<D>> = Vec::new();
+    let mut plane_boundary: Vec<usize> = Vec::new();
+    for (i, b) in boundaries.iter().enumerate() {
+        let faces = b.planes();
+        plane_boundary.extend(std::iter::repeat_n(i, faces.len()));
+        planes.extend(faces);
+    }
+    let up = up_axis(gravity);
+    let mut n_moving = 0;
+    if matches!(walls, Walls::FixedParticles { .. }) {
+        let offsets: Vec<usize> = boundaries
+            .iter()
+            .scan(0, |at, b| Some(std::mem::replace(at, *at + b.faces.len())))
+            .collect();
+        let mut moves = Vec::new();
+        for (i, (b, list)) in boundaries.iter().zip(wall_candidates(&boundaries, dx, &domain)).enumerate() {
+            if list.is_empty() {
+                return Err(Error::invalid(
+                    &format!("boundaries.{}", b.name),
+                    "(set)",
+                    "has no wall particles: its walls coincide with another boundary's",
+                ));
+            }
+            for (x, stands) in list {
+                let k = match stands {
+                    WallPlane::Face(f) => offsets[i] + f,
+                    WallPlane::Tangent(plane) => {
+                        planes.push(plane);
+                        plane_boundary.push(i);
+                        planes.len() - 1
+                    }
+                };
+                let p = wall_pressure(&x, &blocks, &boundaries, up, dx);
+                // a sliding wall's particles stay: their own velocity is zero, their plane's the wall's
+                let v = b.motion.map_or_else(Vector::zeros, |m| m.velocity(0.0));
+                particles.push(Kind::Wall, x, v, eos.density(p), mass, k as u32);
+                moves.push(b.motion.is_some());
+            }
+        }
+        // the arrays hold the walls that move first (creation order stays in the ids)
+        let order: Vec<usize> = (0..moves.len())
+            .filter(|&j| moves[j])
+            .chain((0..moves.len()).filter(|&j| !moves[j]))
+            .collect();
+        n_moving = moves.iter().filter(|&&m| m).count();
+        particles.permute(n_fluid, &order.iter().map(|j| n_fluid + j).collect::<Vec<_>>());
+    }
     let (mut mirrors, mut lennard_jones, mut no_slip) = (None, None, NoSlipKind::WallVelocity);
     let mut wall_suction = false;
     let (mut extrapolated, mut backstop) = (None, None);
     let mut margin = radius;
-    let walls = match &case.walls {
+    let face_planes: Vec<Plane<D>> = boundaries.iter().flat_map(|b| b.planes()).collect();
+    match walls {
         Walls::FixedParticles {
-            layers,
             no_slip: model,
             beta_max,
             suction,
             pressure,
             backstop: with_backstop,
-        } => {
+            ..
+        } if !boundaries.is_empty() => {
             if *with_backstop {
                 backstop = Some(Backstop {
-                    planes: layout.planes.clone(),
+                    planes: face_planes.clone(),
                     range: 0.25 * dx,
                     strength: 0.01 * c0 * c0,
                 });
                 passes.push("wall_backstop".into());
             }
-            let channel = matches!(case.geometry, Geometry::Channel { .. });
-            wall_suction = suction.unwrap_or(channel);
+            // a closed scene's pressure oscillates about zero; a free surface's walls only push
+            wall_suction = suction.unwrap_or(gravity.is_none());
             if *pressure == WallPressure::Extrapolated {
                 extrapolated = Some(ExtrapolatedPressure {
                     kernel,
@@ -187,51 +369,41 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
                 });
                 passes.push("extrapolated_wall_pressure".into());
             }
-            let layers = layers.unwrap_or((radius / dx - 1e-9).ceil() as usize);
-            margin = margin.max(layers as f64 * dx);
-            for (x, k) in layout.wall_particles(layers, dx) {
-                particles.push(Kind::Wall, x, layout.planes[k].velocity, start_density(&x), mass, k as u32);
-            }
+            margin = boundaries.iter().map(|b| b.depth).fold(margin, f64::max);
             passes.push("fixed_wall_particles".into());
             if *model == NoSlipModel::Morris {
                 no_slip = NoSlipKind::Morris(Morris {
-                    planes: layout.planes.clone(),
+                    planes: planes.clone(),
                     beta_max: *beta_max,
                     min_distance: 0.5 * dx,
                 });
                 passes.push("morris_no_slip".into());
+            } else if boundaries.iter().any(|b| b.motion.is_none() && !b.at_rest()) {
+                no_slip = NoSlipKind::Sliding(SlidingWalls { planes: planes.clone() });
+                passes.push("sliding_walls".into());
             }
-            "fixed_particles"
         }
-        Walls::Mirror { free_slip } => {
+        Walls::Mirror { free_slip } if !boundaries.is_empty() => {
             mirrors = Some(Mirrors {
-                planes: layout.planes.clone(),
+                planes: face_planes.clone(),
                 radius,
             });
             passes.push("mirror_particles".into());
             if !free_slip {
                 no_slip = NoSlipKind::Mirror(MirrorNoSlip {
-                    planes: layout.planes.clone(),
+                    planes: face_planes.clone(),
                 });
             }
-            "mirror"
         }
-        Walls::LennardJones { strength, r0, p1, p2 } => {
+        Walls::LennardJones { strength, r0, p1, p2 } if !boundaries.is_empty() => {
             // points half a spacing apart, so that no gap between two is wider than r₀ = Δx/2
-            let points = layout.plane_points(0.5 * dx);
+            let points = boundaries.iter().flat_map(|b| b.surface_points(0.5 * dx)).collect();
             let r0 = r0.unwrap_or(0.5 * dx);
-            lennard_jones = Some(LennardJones::new(
-                points,
-                layout.domain,
-                strength.unwrap_or(0.01 * c0 * c0),
-                r0,
-                *p1,
-                *p2,
-            ));
+            lennard_jones = Some(LennardJones::new(points, domain, strength.unwrap_or(0.01 * c0 * c0), r0, *p1, *p2));
             passes.push("lennard_jones".into());
-            "lennard_jones"
         }
-    };
+        _ => {}
+    }
 
     let laminar = match case.fluid.viscous_term {
         _ if nu == 0.0 => LaminarTerm::None,
@@ -244,9 +416,8 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     let diffusion = (st.density_diffusion > 0.0)
         .then(|| MolteniColagrossi::new(st.density_diffusion, h, c0, rho0, gravity.unwrap_or_else(Vector::zeros)));
     let rates = pair_rates(kernel, laminar, artificial, diffusion, no_slip);
-    let insert_at = 1;
     for (i, name) in rates.names().into_iter().enumerate() {
-        passes.insert(insert_at + i, name.to_string());
+        passes.insert(1 + i, name.to_string());
     }
 
     let body = vector::<D>(&case.forces.body);
@@ -260,6 +431,9 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         (None, None) => None,
         (b, g) => Some(b.unwrap_or_else(Vector::zeros) + g.unwrap_or_else(Vector::zeros)),
     };
+    if boundaries.iter().any(|b| b.motion.is_some()) {
+        passes.push("wall_motion".into());
+    }
 
     let time_step = match case.time.dt {
         Some(dt) => {
@@ -281,44 +455,20 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         None => TimeStep::Adaptive { cfl: case.time.cfl },
     };
 
-    let (reference, probe) = match (&case.reference, &case.geometry) {
-        (None, _) => (None, None),
-        (
-            Some(r),
-            Geometry::Channel {
-                width, top_wall_velocity, ..
-            },
-        ) => (
-            Some((channel_flow(case, r.solution, *width, *top_wall_velocity)?, r.times.clone())),
-            None,
-        ),
-        (
-            Some(r),
-            Geometry::DamBreak {
-                column_width,
-                column_height,
-                ..
-            },
-        ) => {
-            let g = gravity.map_or(0.0, |g| g.norm());
-            let probe = Probe {
-                column_width: *column_width,
-                column_height: column_height.unwrap_or(2.0 * column_width),
-                gravity: g,
-                spacing: dx,
-                interval: r.sample_interval.unwrap_or((column_width / g).sqrt() / 50.0),
-                samples: Vec::new(),
-            };
+    let (reference, probe): (Option<ChannelReference>, Option<Probe>) = match &case.reference {
+        None => (None, None),
+        Some(r) if r.solution == Solution::MartinMoyce => {
             passes.push("front_and_height_probe".into());
-            (None, Some(probe))
+            (None, Some(column_probe(case, r, &boundaries, gravity)?))
         }
+        Some(r) => (Some(channel_reference(case, r, &boundaries, body, gravity)?), None),
     };
 
     let averaging = match &case.averaging {
         None => None,
         Some(a) => {
             let cell = a.cell_size.unwrap_or(dx);
-            let cells = BackgroundGrid::<D>::cell_count(layout.domain.lo, layout.domain.hi, cell);
+            let cells = BackgroundGrid::<D>::cell_count(domain.lo, domain.hi, cell);
             if cells > 1e8 {
                 return Err(Error::invalid(
                     "averaging.cell_size",
@@ -330,16 +480,13 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
                 ));
             }
             passes.push("background_grid".into());
-            Some(BackgroundGrid::new(layout.domain.lo, layout.domain.hi, cell, a.t_start))
+            Some(BackgroundGrid::new(domain.lo, domain.hi, cell, a.t_start))
         }
     };
 
-    // energy can only fall without a driving force or a moving wall; a periodic channel has no
-    // potential energy to count
-    let undriven = match case.geometry {
-        Geometry::Channel { top_wall_velocity, .. } => top_wall_velocity == 0.0 && gravity.is_none(),
-        Geometry::DamBreak { .. } => true,
-    } && body.is_none();
+    // energy can only fall without a driving force or a wall that moves or slides; a periodic
+    // scene under no gravity has no potential energy to count
+    let undriven = body.is_none() && boundaries.iter().all(Boundary::at_rest);
     let m = &case.monitors;
     let monitors = Monitors {
         density_deviation: m.density_deviation,
@@ -352,19 +499,21 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         rho0,
         c0,
     };
-    let grid = Grid::new(layout.domain, radius, margin + dx);
+    let grid = Grid::new(domain, radius, margin + dx);
     // Verlet lists where a particle's neighbours are the same particles from one evaluation to
     // the next: mirror images are made anew at each, and the extrapolated wall pressure sweeps
     // the grid itself
     let neighbours = (mirrors.is_none() && extrapolated.is_none()).then(|| {
-        let skin = NeighbourList::skin_for(&layout.domain, radius, SKIN * radius);
-        Box::new(NeighbourList::new(layout.domain, radius, skin, margin + dx, n_fluid))
+        let skin = NeighbourList::skin_for(&domain, radius, SKIN * radius);
+        Box::new(NeighbourList::new(domain, radius, skin, margin + dx, n_fluid))
     });
     Ok(Simulation::new(Parts {
         name: case.name.clone().unwrap_or_else(|| default_name.to_string()),
         particles,
         n_fluid,
-        domain: layout.domain,
+        n_moving: n_fluid + n_moving,
+        domain,
+        margin: margin + dx,
         grid,
         neighbours,
         eos,
@@ -379,45 +528,37 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         backstop,
         body: total_force,
         tableau: Tableau::of(case.time.integrator),
-        integrator: case.time.integrator.name().to_string(),
-        walls: walls.to_string(),
+        integrator: case.time.integrator,
+        walls: walls.model(),
         time_step,
         t_end: case.time.t_end,
         averaging,
         reference,
         probe,
-        planes: layout.planes,
+        boundaries,
+        plane_boundary,
+        removed: fluid.removed,
         passes,
         monitors,
     }))
 }
 
-/// The series solution a channel case names.
-fn channel_flow(case: &Case, solution: Solution, width: f64, top_wall_velocity: f64) -> Result<ChannelFlow> {
-    let nu = case.fluid.viscosity;
-    if nu <= 0.0 {
-        return Err(Error::invalid("fluid.viscosity", nu, "the channel references need a viscous fluid"));
+/// Each boundary's wall particles, in boundary order; where two boundaries' particles would
+/// share a lattice cell, one that moves or slides keeps it (a lid over a tank's walls), else
+/// the first in name order.
+fn wall_candidates<const D: usize>(boundaries: &[Boundary<D>], dx: f64, domain: &Domain<D>) -> Vec<Vec<(Vector<D>, WallPlane<D>)>> {
+    let cell = |x: &Vector<D>| -> [i64; D] { std::array::from_fn(|k| ((x[k] - domain.lo[k]) / dx).floor() as i64) };
+    let order = (0..boundaries.len())
+        .filter(|&i| !boundaries[i].at_rest())
+        .chain((0..boundaries.len()).filter(|&i| boundaries[i].at_rest()));
+    let mut taken = std::collections::HashMap::new();
+    let mut out = vec![Vec::new(); boundaries.len()];
+    for i in order {
+        out[i] = boundaries[i]
+            .wall_particles(dx, &domain.lo)
+            .into_iter()
+            .filter(|(x, _)| *taken.entry(cell(x)).or_insert(i) == i)
+            .collect();
     }
-    let force = case.forces.body.as_ref().map_or(0.0, |b| b[0]);
-    let gravity = case.forces.gravity.is_some();
-    match solution {
-        Solution::Couette if top_wall_velocity == 0.0 => Err(Error::invalid(
-            "geometry.top_wall_velocity",
-            0,
-            "the Couette reference needs a moving upper plate",
-        )),
-        Solution::Couette if force != 0.0 || gravity => Err(Error::invalid("forces", "(set)", "the Couette reference has no body force")),
-        Solution::Couette => Ok(ChannelFlow::Couette {
-            width,
-            u0: top_wall_velocity,
-            nu,
-        }),
-        Solution::Poiseuille if force == 0.0 || top_wall_velocity != 0.0 || gravity => Err(Error::invalid(
-            "forces.body",
-            format!("{:?}", case.forces.body),
-            "the Poiseuille reference needs a body force along x, resting plates and no gravity",
-        )),
-        Solution::Poiseuille => Ok(ChannelFlow::Poiseuille { width, force, nu }),
-        Solution::MartinMoyce => unreachable!("validated: martin_moyce goes with the dam break"),
-    }
+    out
 }

@@ -10,21 +10,22 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::analytic::ChannelFlow;
 use crate::averaging::BackgroundGrid;
-use crate::config::MonitorAction;
-use crate::dam_break::{Probe, Sample};
+use crate::column::{Probe, Sample};
+use crate::config::{IntegratorKind, MonitorAction, WallModel};
 use crate::domain::Domain;
 use crate::grid::Grid;
-use crate::integrate::{Limits, Tableau};
+use crate::integrate::{Limit, Limits, Tableau};
 use crate::kernel::Quartic;
-use crate::monitors::{Monitors, Peaks, hint};
+use crate::monitors::{Monitor, Monitors, Peaks, hint};
 use crate::neighbours::{NeighbourList, Neighbours};
 use crate::particles::{Kind, Particles, Vector};
 use crate::physics::eos::Tait;
 use crate::physics::rates::Rates;
-use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, Mirrors, Plane};
-use crate::report::{Counts, Crossing, ErrorRecord, MAX_CROSSINGS, Profile, ProfileRow, StepStats, Summary};
+use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, Mirrors};
+use crate::reference::ChannelReference;
+use crate::report::{Counts, Crossing, ErrorRecord, MAX_CROSSINGS, Profile, ProfileRow, Status, StepStats, Summary};
+use crate::scene::boundaries::{Boundary, Motion};
 
 /// How dt is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,7 +42,12 @@ pub struct Parts<const D: usize> {
     pub name: String,
     pub particles: Particles<D>,
     pub n_fluid: usize,
+    /// The particles `n_fluid..n_moving` are the walls that move; they are integrated, the
+    /// walls after them stay.
+    pub n_moving: usize,
     pub domain: Domain<D>,
+    /// How far beyond the domain the grids reach (the walls' thickness and a spacing).
+    pub margin: f64,
     pub grid: Grid<D>,
     /// Verlet lists for the pair loop, where the scene can keep them; else the grid is swept
     /// at each evaluation.
@@ -60,17 +66,21 @@ pub struct Parts<const D: usize> {
     pub backstop: Option<Backstop<D>>,
     pub body: Option<Vector<D>>,
     pub tableau: Tableau,
-    pub integrator: String,
-    pub walls: String,
+    pub integrator: IntegratorKind,
+    pub walls: WallModel,
     pub time_step: TimeStep,
     pub t_end: f64,
     pub averaging: Option<BackgroundGrid<D>>,
-    /// The reference solution and the times to report at.
-    pub reference: Option<(ChannelFlow, Vec<f64>)>,
-    /// Front and height measurements (dam break).
+    /// The channel series and the times to report at.
+    pub reference: Option<ChannelReference>,
+    /// Front and height measurements of a collapsing column.
     pub probe: Option<Probe>,
-    /// The walls: a fluid particle behind one has passed it and counts as lost.
-    pub planes: Vec<Plane<D>>,
+    /// The walls: a fluid particle inside one's material has passed it and counts as lost.
+    pub boundaries: Vec<Boundary<D>>,
+    /// The boundary of each wall plane (the `plane` of a wall particle).
+    pub plane_boundary: Vec<usize>,
+    /// Fluid particles removed where they overlapped a wall.
+    pub removed: usize,
     pub passes: Vec<String>,
     pub monitors: Monitors<D>,
 }
@@ -98,7 +108,7 @@ pub struct Simulation<const D: usize> {
     wall_seconds: f64,
     dt_min: f64,
     dt_max: f64,
-    limited_by: &'static str,
+    limited_by: Limit,
     /// The last step's dt.
     last_dt: f64,
     /// Private grid for profiles when the scene has no background grid.
@@ -108,7 +118,7 @@ pub struct Simulation<const D: usize> {
     crossings: Vec<Crossing>,
     peaks: Peaks,
     /// The monitor that stopped the run, if one did.
-    tripped: Option<&'static str>,
+    tripped: Option<Monitor>,
     /// Monitors beyond their bounds in a run that only warns, the first time each was.
     warnings: Vec<String>,
 }
@@ -153,7 +163,7 @@ impl<const D: usize> Simulation<D> {
             wall_seconds: 0.0,
             dt_min: f64::INFINITY,
             dt_max: 0.0,
-            limited_by: "none",
+            limited_by: Limit::None,
             last_dt: 0.0,
             profile_grid,
             lost: vec![false; n_fluid],
@@ -181,7 +191,7 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// The last step's dt and the limit that set it.
-    pub fn last_dt(&self) -> (f64, &'static str) {
+    pub fn last_dt(&self) -> (f64, Limit) {
         (self.last_dt, self.limited_by)
     }
 
@@ -205,6 +215,7 @@ impl<const D: usize> Simulation<D> {
         Counts {
             fluid: self.s.n_fluid,
             wall: self.n_real - self.s.n_fluid,
+            removed: self.s.removed,
         }
     }
 
@@ -223,9 +234,9 @@ impl<const D: usize> Simulation<D> {
         &self.profiles
     }
 
-    /// The reference solution, if the case has one.
-    pub fn reference(&self) -> Option<ChannelFlow> {
-        self.s.reference.as_ref().map(|r| r.0)
+    /// The channel series, if the case compares with one.
+    pub fn reference(&self) -> Option<&ChannelReference> {
+        self.s.reference.as_ref()
     }
 
     /// The stability limits now.
@@ -269,7 +280,7 @@ impl<const D: usize> Simulation<D> {
             self.probe();
         }
         let mut target = until;
-        if let Some(&t) = self.s.reference.as_ref().and_then(|(_, times)| times.get(self.next_report)) {
+        if let Some(&t) = self.s.reference.as_ref().and_then(|r| r.times.get(self.next_report)) {
             target = target.min(t);
         }
         let mut dt = self.next_dt();
@@ -289,17 +300,17 @@ impl<const D: usize> Simulation<D> {
             format!("{monitor} monitor: {problem} at step {steps} (t = {time:.6e} s, dt = {dt:.3e} s); {hint}")
         };
         let mut diagnosis = None;
-        if let Some(problem) = self.non_finite() {
-            diagnosis = Some(("non_finite", stop("non_finite", &problem)));
+        if let Some((monitor, problem)) = self.non_finite() {
+            diagnosis = Some((monitor, stop(monitor.name(), &problem)));
         } else {
             for trip in self.s.monitors.check(&self.s.particles, self.s.n_fluid, &mut self.peaks) {
                 let text = stop(
-                    trip.monitor,
+                    trip.monitor.name(),
                     &format!(
                         "{} = {:.4e} exceeds monitors.{} = {}",
                         trip.what,
                         trip.value,
-                        key(trip.monitor),
+                        trip.monitor.key(),
                         trip.bound
                     ),
                 );
@@ -309,7 +320,7 @@ impl<const D: usize> Simulation<D> {
                         break;
                     }
                     MonitorAction::Warn => {
-                        if !self.warnings.iter().any(|w| w.starts_with(trip.monitor)) {
+                        if !self.warnings.iter().any(|w| w.starts_with(trip.monitor.name())) {
                             self.warnings.push(text);
                         }
                     }
@@ -358,16 +369,20 @@ impl<const D: usize> Simulation<D> {
         self.lost.iter().filter(|&&l| l).count()
     }
 
-    /// Marks fluid particles behind a wall as lost, and returns the first non-finite or
-    /// non-positive field of a fluid particle.
-    fn non_finite(&mut self) -> Option<String> {
+    /// Marks fluid particles inside a wall as lost, and returns the first fluid particle with
+    /// a non-finite or non-positive field, or outside the grids (beyond the domain and its
+    /// walls' margin along a non-periodic axis), with the monitor that names the fault.
+    fn non_finite(&mut self) -> Option<(Monitor, String)> {
         let p = &self.s.particles;
-        let planes = &self.s.planes;
+        let (boundaries, time) = (&self.s.boundaries, self.time);
         let behind: Vec<(usize, f64)> = (0..self.s.n_fluid)
             .into_par_iter()
             .with_min_len(MIN_LEN)
             .filter_map(|i| {
-                let depth = planes.iter().map(|w| -w.distance(&p.pos[i])).fold(f64::NEG_INFINITY, f64::max);
+                let depth = boundaries
+                    .iter()
+                    .filter_map(|b| b.depth_inside(&p.pos[i], time))
+                    .fold(f64::NEG_INFINITY, f64::max);
                 (depth > 0.0).then_some((i, depth))
             })
             .collect();
@@ -384,24 +399,49 @@ impl<const D: usize> Simulation<D> {
                 });
             }
         }
+        let (domain, margin) = (&self.s.domain, self.s.margin);
+        let describe = |i: usize, what: &str| {
+            format!(
+                "fluid particle {} {what} (position {:?}, velocity {:?}, density {:e})",
+                p.id[i],
+                p.pos[i].as_slice(),
+                p.vel[i].as_slice(),
+                p.rho[i]
+            )
+        };
+        let bad = (0..self.s.n_fluid).into_par_iter().with_min_len(MIN_LEN).find_first(|&i| {
+            !(p.pos[i].iter().all(|x| x.is_finite()) && p.vel[i].iter().all(|x| x.is_finite()) && p.rho[i].is_finite() && p.rho[i] > 0.0)
+        });
+        if let Some(i) = bad {
+            return Some((Monitor::NonFinite, describe(i, "has a non-finite or non-positive state")));
+        }
+        let outside = |x: &Vector<D>| (0..D).any(|k| !domain.periodic[k] && (x[k] < domain.lo[k] - margin || x[k] > domain.hi[k] + margin));
         (0..self.s.n_fluid)
             .into_par_iter()
             .with_min_len(MIN_LEN)
-            .find_first(|&i| {
-                !(p.pos[i].iter().all(|x| x.is_finite())
-                    && p.vel[i].iter().all(|x| x.is_finite())
-                    && p.rho[i].is_finite()
-                    && p.rho[i] > 0.0)
-            })
+            .find_first(|&i| outside(&p.pos[i]))
             .map(|i| {
-                format!(
-                    "non-finite or non-positive state of fluid particle {} (position {:?}, velocity {:?}, density {:e})",
-                    p.id[i],
-                    p.pos[i].as_slice(),
-                    p.vel[i].as_slice(),
-                    p.rho[i]
-                )
+                let what = format!(
+                    "left the domain {:?} to {:?} and its walls' margin of {:.4e} m",
+                    domain.lo.as_slice(),
+                    domain.hi.as_slice(),
+                    margin
+                );
+                (Monitor::Domain, describe(i, &what))
             })
+    }
+
+    /// Sets the velocity of the moving walls that oscillate to their motion's at time `t`
+    /// (translating walls keep theirs).
+    fn move_walls(&mut self, t: f64) {
+        let (nf, nm) = (self.s.n_fluid, self.s.n_moving);
+        let (boundaries, owner) = (&self.s.boundaries, &self.s.plane_boundary);
+        let p = &mut self.s.particles;
+        for i in nf..nm {
+            if let Some(m @ Motion::Oscillate { .. }) = boundaries[owner[p.plane[i] as usize]].motion {
+                p.vel[i] = m.velocity(t);
+            }
+        }
     }
 
     /// Puts back the state at the start of the last step.
@@ -416,9 +456,8 @@ impl<const D: usize> Simulation<D> {
 
     /// Records errors and profiles at reference times reached.
     fn report(&mut self) {
-        let Some((flow, times)) = &self.s.reference else { return };
-        let flow = *flow;
-        while let Some(&t) = times.get(self.next_report) {
+        let Some(reference) = &self.s.reference else { return };
+        while let Some(&t) = reference.times.get(self.next_report) {
             if self.time < t {
                 break;
             }
@@ -426,8 +465,8 @@ impl<const D: usize> Simulation<D> {
             let p = &self.s.particles;
             let (mut num, mut den, mut max_err, mut max_ref) = (0.0, 0.0, 0.0f64, 0.0f64);
             for i in 0..self.s.n_fluid {
-                let exact = flow.velocity(p.pos[i][1], self.time);
-                let e = p.vel[i][0] - exact;
+                let exact = reference.velocity(&p.pos[i], self.time);
+                let e = p.vel[i][reference.axis] - exact;
                 num += e * e;
                 den += exact * exact;
                 max_err = max_err.max(e.abs());
@@ -448,12 +487,12 @@ impl<const D: usize> Simulation<D> {
                 (None, None) => unreachable!("a reference always has a grid for its profiles"),
             };
             let rows = grid
-                .profile(1, false)
+                .profile(reference.across, reference.axis, false)
                 .iter()
                 .map(|r| ProfileRow {
                     y: r.coord,
                     u_sph: r.u,
-                    u_exact: flow.velocity(r.coord, self.time),
+                    u_exact: reference.flow.velocity(r.coord - reference.lower, self.time),
                     particles: r.count,
                 })
                 .collect();
@@ -463,7 +502,7 @@ impl<const D: usize> Simulation<D> {
 
     /// One step of size `dt` with the scene's tableau.
     fn advance(&mut self, dt: f64) {
-        let (nf, nr) = (self.s.n_fluid, self.n_real);
+        let (nf, nr, nm) = (self.s.n_fluid, self.n_real, self.s.n_moving);
         {
             let p = &self.s.particles;
             self.x0.clear();
@@ -479,13 +518,16 @@ impl<const D: usize> Simulation<D> {
         let tableau = self.s.tableau.clone();
         let stages = tableau.stages();
         for s in 0..stages {
+            if nm > nf {
+                self.move_walls(self.time + tableau.a[s] * dt);
+            }
             self.evaluate();
             let b = tableau.b[s];
             let p = &mut self.s.particles;
             if b != 0.0 {
-                self.sum_x
+                self.sum_x[..nm]
                     .par_iter_mut()
-                    .zip(&p.vel[..nr])
+                    .zip(&p.vel[..nm])
                     .with_min_len(MIN_LEN)
                     .for_each(|(sx, v)| *sx += v * b);
                 self.sum_v
@@ -502,10 +544,10 @@ impl<const D: usize> Simulation<D> {
             if s + 1 < stages {
                 let h = tableau.a[s + 1] * dt;
                 let domain = &self.s.domain;
-                p.pos[..nr]
+                p.pos[..nm]
                     .par_iter_mut()
                     .zip(&self.x0)
-                    .zip(&p.vel[..nr])
+                    .zip(&p.vel[..nm])
                     .with_min_len(MIN_LEN)
                     .for_each(|((x, x0), v)| {
                         *x = x0 + v * h;
@@ -527,7 +569,7 @@ impl<const D: usize> Simulation<D> {
         }
         let p = &mut self.s.particles;
         let domain = &self.s.domain;
-        p.pos[..nr]
+        p.pos[..nm]
             .par_iter_mut()
             .zip(&self.x0)
             .zip(&self.sum_x)
@@ -612,13 +654,14 @@ impl<const D: usize> Simulation<D> {
         floor
     }
 
-    /// Sorts fluid and wall particles, each group on its own, by their cell.
+    /// Sorts the fluid, the moving walls and the walls that stay, each group on its own, by
+    /// their cell.
     fn reorder(&mut self) {
-        let (nf, nr) = (self.s.n_fluid, self.n_real);
+        let (nf, nm, nr) = (self.s.n_fluid, self.s.n_moving, self.n_real);
         self.s.particles.truncate(nr);
         self.s.grid.build(&self.s.particles.pos);
         let cells = self.s.grid.cell_of();
-        for (start, end) in [(0, nf), (nf, nr)] {
+        for (start, end) in [(0, nf), (nf, nm), (nm, nr)] {
             let mut order: Vec<usize> = (start..end).collect();
             order.sort_by_key(|&i| cells[i]);
             self.s.particles.permute(start, &order);
@@ -639,15 +682,21 @@ impl<const D: usize> Simulation<D> {
             t_end: self.s.t_end,
             time: self.time,
             wall_seconds: self.wall_seconds,
-            status: if self.diagnosis.is_some() { "unstable".into() } else { "ok".into() },
+            status: if self.diagnosis.is_some() {
+                Status::Unstable
+            } else if self.time < self.s.t_end {
+                Status::Stopped
+            } else {
+                Status::Ok
+            },
             diagnosis: self.diagnosis.clone(),
             monitor: self.tripped,
             warnings: self.warnings.clone(),
             monitors: self.peaks,
             passes: self.s.passes.clone(),
             interactions: self.interactions,
-            integrator: self.s.integrator.clone(),
-            walls: self.s.walls.clone(),
+            integrator: self.s.integrator,
+            walls: self.s.walls,
             spacing: self.s.spacing,
             smoothing_length: self.s.h,
             sound_speed: self.s.eos.c0,
@@ -668,7 +717,6 @@ impl<const D: usize> Simulation<D> {
             particles_lost: self.particles_lost(),
             wall_crossings: self.crossings.clone(),
             reference_errors: self.s.probe.as_ref().map_or_else(Vec::new, |p| p.reference_errors()),
-            front_rms_t3: self.s.probe.as_ref().and_then(|p| p.front_rms_upto(3.0)),
             state_checksum: format!("{:016x}", self.state_checksum()),
         }
     }
@@ -702,14 +750,5 @@ impl<const D: usize> Simulation<D> {
     /// Whether particle `i` is a fluid particle.
     pub fn is_fluid(&self, i: usize) -> bool {
         self.s.particles.kind[i] == Kind::Fluid
-    }
-}
-
-/// The `[monitors]` key of a monitor's bound.
-fn key(monitor: &str) -> &'static str {
-    match monitor {
-        "density" => "density_deviation",
-        "mach" => "mach",
-        _ => "energy_growth",
     }
 }

@@ -159,7 +159,7 @@ impl Simulation {
     /// The case's reference solution (a ChannelFlow), or None.
     #[getter]
     fn reference(&self) -> Option<ChannelFlow> {
-        self.sim.reference().map(ChannelFlow)
+        self.sim.reference().map(|r| ChannelFlow(r.flow))
     }
 
     /// What summary.json holds, as a dict: case, dimension, particles, steps, t_end, time,

@@ -12,21 +12,31 @@ import numpy as np
 import pytest
 
 import sph_py
+from conftest import channel_length
 
 # a small, quick Couette case: 12 x 10 fluid particles
-QUICK = {"particles.spacing": 0.1, "time.t_end": 1.0, "reference.times": [0.5, 1.0]}
+QUICK = {"particles.spacing": 0.1, "time.t_end": 1.0, "reference.times": [0.5, 1.0], **channel_length("couette", 1.2)}
 
 COUETTE_TEXT = """
 [fluid]
 density = 1000.0
 viscosity = 0.02
 max_speed = 1.0
-[geometry]
-kind = "channel"
-width = 1.0
-top_wall_velocity = 1.0
 [particles]
 spacing = 0.1
+[domain]
+min = [0.0, 0.0]
+max = [1.2, 1.0]
+periodic = [true, false]
+[blocks.fluid]
+shape = "box"
+min = [0.0, 0.0]
+max = [1.2, 1.0]
+[boundaries.plates]
+shape = "box"
+min = [0.0, 0.0]
+max = [1.2, 1.0]
+faces = ["-y", "+y"]
 [walls]
 model = "fixed_particles"
 [time]
@@ -65,6 +75,7 @@ def test_override_values_keep_their_python_types(cases, couette):
         cases / "poiseuille.toml",
         {
             "particles.spacing": np.float64(0.1),
+            **channel_length("poiseuille", 1.2),
             "dimension": np.int64(2),
             "forces.body": np.array([0.01, 0.0]),
             "reference.times": (0.5, 1.0),

@@ -12,11 +12,12 @@ import numpy as np
 import pytest
 
 import sph_py
+from conftest import channel_length
 
 WIDTH, NU, U0 = 1.0, 0.02, 1.0  # L (m), nu (m²/s), the peak speed (m/s): Re = 50, L²/nu = 50 s
 FORCE = 8 * NU * U0 / WIDTH**2  # Poiseuille's body force, eq. 15
 PHYSICS = {
-    "couette": {"geometry.top_wall_velocity": U0},
+    "couette": {"boundaries.upper_plate.motion": {"kind": "translate", "velocity": [U0, 0.0]}},
     "poiseuille": {"forces.body": [FORCE, 0.0]},
 }
 SERIES = {
@@ -46,7 +47,7 @@ def channel(cases):
         overrides = {
             "particles.spacing": dx,
             "fluid.viscosity": NU,
-            "geometry.width": WIDTH,
+            **channel_length(flow, 12 * dx),
             **PHYSICS[flow],
             "time.t_end": TIMES[-1],
             "reference.times": TIMES,

@@ -16,11 +16,12 @@ from pathlib import Path
 import pytest
 
 import sph_py
+from conftest import channel_length
 
 ROOT = Path(__file__).resolve().parents[3]
 SPACINGS = [0.1, 0.05, 0.025]
 T_END = 2.5
-OVERRIDES = {"time.t_end": T_END, "reference.times": [T_END / 2, T_END]}
+OVERRIDES = {"time.t_end": T_END, "reference.times": [T_END / 2, T_END], **channel_length("poiseuille", 1.2)}
 COLUMNS = ["l2_rel_t1.25", "l2_rel_t2.5"]
 KEYS = ["group", "spacing", "dt", "particles", "steps", "wall_seconds", "status", *COLUMNS]
 
@@ -79,7 +80,7 @@ def test_the_files_are_the_clis(study):
 
 def test_the_default_ladder_and_compare(cases):
     # Δx₀ = L/50; L/25 and L/10 are the coarser spacings the channel holds a whole number of
-    quick = {"time.t_end": 0.1, "reference.times": [0.1]}
+    quick = {"time.t_end": 0.1, "reference.times": [0.1], **channel_length("poiseuille", 1.2)}
     result = sph_py.convergence(cases / "poiseuille.toml", overrides=quick)
     assert [r["spacing"] for r in result["runs"]] == [0.1, 0.04, 0.02]
     compare = {"time.integrator": ["predictor_corrector", "rk4"]}
@@ -92,7 +93,7 @@ def test_the_default_ladder_and_compare(cases):
 def test_bad_input_raises_as_the_cli_says(cases, tmp_path, capsys):
     case = cases / "poiseuille.toml"
     with pytest.raises(sph_py.CaseError, match=f"^{case}: particles.spacing = 0.3: must divide"):
-        sph_py.convergence(case, spacings=[0.3])
+        sph_py.convergence(case, spacings=[0.3], overrides=channel_length("poiseuille", 3.0))
     with pytest.raises(FileNotFoundError, match=f"^{tmp_path / 'missing.toml'}: cannot read the case file: "):
         sph_py.convergence(tmp_path / "missing.toml", spacings=[0.1])
     with pytest.raises(ValueError, match="^compare: expected"):
@@ -100,7 +101,8 @@ def test_bad_input_raises_as_the_cli_says(cases, tmp_path, capsys):
     with pytest.raises(TypeError, match="override time.t_end: a object has no TOML form"):
         sph_py.convergence(case, overrides={"time.t_end": object()})
     # not quiet: the CLI's progress lines on sys.stderr
-    sph_py.convergence(case, spacings=[0.1, 0.05], overrides={"time.t_end": 0.1, "reference.times": [0.1]}, quiet=False)
+    quick = {"time.t_end": 0.1, "reference.times": [0.1], **channel_length("poiseuille", 1.2)}
+    sph_py.convergence(case, spacings=[0.1, 0.05], overrides=quick, quiet=False)
     lines = capsys.readouterr().err.splitlines()
     assert lines[0].startswith("poiseuille: dx 1e-1, dt adaptive: 192 particles, ")
     assert lines[2].startswith("poiseuille: l2_rel_t0.1 observed order in spacing: ")

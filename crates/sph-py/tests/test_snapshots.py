@@ -24,6 +24,9 @@ def run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("snapshots")
     sets = [
         "particles.spacing=0.1",
+        "domain.max=[1.2, 1.0]",
+        "blocks.fluid.max=[1.2, 1.0]",
+        "boundaries.plates.max=[1.2, 1.0]",
         "time.t_end=0.5",
         "reference.times=[0.5]",
         "averaging.t_start=0.25",

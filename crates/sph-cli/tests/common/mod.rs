@@ -16,3 +16,16 @@ pub fn tmp(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     d
 }
+
+/// `--set` arguments that make `cases/poiseuille.toml` a coarse channel: L/10, 12 spacings long.
+#[allow(dead_code)]
+pub const POISEUILLE_L10: [&str; 8] = [
+    "--set",
+    "particles.spacing=0.1",
+    "--set",
+    "domain.max=[1.2, 1.0]",
+    "--set",
+    "blocks.fluid.max=[1.2, 1.0]",
+    "--set",
+    "boundaries.plates.max=[1.2, 1.0]",
+];

@@ -288,7 +288,10 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
         count
     }
 
-    /// Each wall particle gathers its continuity from all its neighbours.
+    /// Each wall particle gathers its continuity from its fluid neighbours: its density
+    /// measures how the fluid presses on it (between two walls, a wall that slides past
+    /// another at rest, such as a cavity's lid at its corners, would compress them without
+    /// end).
     fn wall_rows<const D: usize>(&self, f: &Fields<'_, D>, neighbours: Neighbours<'_, D>, n_fluid: usize, drho: &mut [f64]) -> u64
     where
         V: Viscosity<D>,
@@ -303,9 +306,11 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
                 let va = f.vel[a];
                 let (mut sum, mut count) = (0.0, 0u64);
                 neighbours.for_each(a, f.pos, |b, r_ab, r2| {
-                    let grad = r_ab * self.kernel.grad_factor(r2.sqrt());
-                    sum += f.mass[b] * (va - f.vel[b]).dot(&grad);
-                    count += 1;
+                    if b < n_fluid {
+                        let grad = r_ab * self.kernel.grad_factor(r2.sqrt());
+                        sum += f.mass[b] * (va - f.vel[b]).dot(&grad);
+                        count += 1;
+                    }
                 });
                 *dr = sum;
                 count

@@ -50,6 +50,23 @@ impl<const D: usize> NoSlip<D> for WallVelocity {
     }
 }
 
+/// The velocity of the wall a wall particle stands for: vₐ − v_w, with v_w its plane's
+/// velocity (a sliding wall's particles stay in place, the fluid sees the wall move).
+#[derive(Clone, Debug)]
+pub struct SlidingWalls<const D: usize> {
+    pub planes: Vec<Plane<D>>,
+}
+
+impl<const D: usize> NoSlip<D> for SlidingWalls<D> {
+    #[inline(always)]
+    fn relative_velocity(&self, a: usize, b: usize, particles: &Particles<D>, pair: &Pair<D>) -> Vector<D> {
+        match particles.plane[b] {
+            NO_PLANE => pair.v_ab,
+            plane => particles.vel[a] - self.planes[plane as usize].velocity,
+        }
+    }
+}
+
 /// Morris, Fox & Zhu (1997): a wall particle b at depth d_b behind its wall takes the velocity
 /// that continues fluid particle a's velocity linearly through the wall velocity v_w:
 /// vₐ − v_b = β (vₐ − v_w), β = min(β_max, 1 + d_b / dₐ). Exact for a linear profile.

@@ -11,22 +11,8 @@ use crate::checkpoint::{Checkpoint, ParticleState};
 use crate::particles::{Kind, Vector};
 use crate::{Error, Result};
 
-/// The limits that can set an adaptive step ("none" before the first).
-const LIMITS: [&str; 5] = ["none", "acoustic", "viscous", "force", "wall"];
-/// The monitors that can stop a run.
-const MONITORS: [&str; 4] = ["non_finite", "density", "mach", "energy"];
-
 fn misfit(what: impl std::fmt::Display) -> Error {
     Error::Checkpoint(format!("the checkpoint does not fit the scene: {what}"))
-}
-
-/// The `&'static str` of `names` equal to `name`.
-fn known(names: &[&'static str], name: &str, what: &str) -> Result<&'static str> {
-    names
-        .iter()
-        .find(|n| **n == name)
-        .copied()
-        .ok_or_else(|| misfit(format!("unknown {what} `{name}`")))
 }
 
 impl<const D: usize> Simulation<D> {
@@ -56,11 +42,11 @@ impl<const D: usize> Simulation<D> {
             profiles: self.profiles.clone(),
             next_report: self.next_report,
             diagnosis: self.diagnosis.clone(),
-            tripped: self.tripped.map(str::to_string),
+            tripped: self.tripped,
             wall_seconds: self.wall_seconds,
             dt_min: self.dt_min,
             dt_max: self.dt_max,
-            limited_by: self.limited_by.to_string(),
+            limited_by: self.limited_by,
             last_dt: self.last_dt,
             averaging: self.s.averaging.as_ref().map(|g| g.state()),
             profile_grid: self.profile_grid.as_ref().map(|g| g.state()),
@@ -139,11 +125,11 @@ impl<const D: usize> Simulation<D> {
         self.profiles = c.profiles;
         self.next_report = c.next_report;
         self.diagnosis = c.diagnosis;
-        self.tripped = c.tripped.map(|t| known(&MONITORS, &t, "monitor")).transpose()?;
+        self.tripped = c.tripped;
         self.wall_seconds = c.wall_seconds;
         self.dt_min = c.dt_min;
         self.dt_max = c.dt_max;
-        self.limited_by = known(&LIMITS, &c.limited_by, "limit")?;
+        self.limited_by = c.limited_by;
         self.last_dt = c.last_dt;
         self.lost = c.lost;
         self.crossings = c.crossings;

@@ -1,12 +1,13 @@
-//! Measurements of a collapsing water column, and their comparison with Martin & Moyce (1952).
+//! Measurements of a collapsing column of fluid, and their comparison with Martin & Moyce (1952).
 //!
-//! Detection rules (positions are particle centres; a particle stands for a Δx-wide cell, so
-//! each measured edge is the outermost centre plus Δx/2):
+//! Distances are measured along the front's axis from the wall the column stands against (x)
+//! and along the up axis (y). Detection rules (positions are particle centres; a particle
+//! stands for a Δx-wide cell, so each measured edge is the outermost centre plus Δx/2):
 //! - surge front: the largest x of a fluid particle with at least [`MIN_NEIGHBOURS`] fluid
 //!   neighbours within 2Δx, so that a lone splashed particle does not count;
 //!   Z = (x + Δx/2) / a against T = t √(2g/a);
 //! - residual column height: the largest y of such a particle in the first two particle columns
-//!   at the back wall (x < 2Δx); η = (y + Δx/2) / (2a) against τ = t √(g/a).
+//!   at the back wall (x < 2Δx); η = (y + Δx/2) / H against τ = t √(g/a), H the column's height.
 
 use serde::{Deserialize, Serialize};
 
@@ -68,6 +69,14 @@ pub fn martin_moyce_height() -> Series {
 /// The measurements of a run, taken every `interval` seconds.
 #[derive(Clone, Debug)]
 pub struct Probe {
+    /// The axis the front runs along, and +1 or −1 for its direction.
+    pub axis: usize,
+    pub direction: f64,
+    /// The coordinate of the back wall along `axis`.
+    pub back: f64,
+    /// The up axis (against gravity) and the floor's coordinate on it.
+    pub up: usize,
+    pub floor: f64,
     pub column_width: f64,
     pub column_height: f64,
     pub gravity: f64,
@@ -94,16 +103,18 @@ impl Probe {
             });
             n >= MIN_NEIGHBOURS
         };
-        let edge = |coord: usize, filter: &dyn Fn(&Vector<D>) -> bool| -> f64 {
+        let along = |x: &Vector<D>| (x[self.axis] - self.back) * self.direction;
+        let high = |x: &Vector<D>| x[self.up] - self.floor;
+        let edge = |coord: &dyn Fn(&Vector<D>) -> f64, filter: &dyn Fn(&Vector<D>) -> bool| -> f64 {
             let mut order: Vec<usize> = (0..n_fluid).filter(|&i| filter(&particles.pos[i])).collect();
-            order.sort_by(|&a, &b| particles.pos[b][coord].total_cmp(&particles.pos[a][coord]));
+            order.sort_by(|&a, &b| coord(&particles.pos[b]).total_cmp(&coord(&particles.pos[a])));
             order
                 .into_iter()
                 .find(|&i| in_bulk(i))
-                .map_or(0.0, |i| particles.pos[i][coord] + 0.5 * self.spacing)
+                .map_or(0.0, |i| coord(&particles.pos[i]) + 0.5 * self.spacing)
         };
-        let front = edge(0, &|_| true);
-        let height = edge(1, &|x| x[0] < 2.0 * self.spacing);
+        let front = edge(&along, &|_| true);
+        let height = edge(&high, &|x| along(x) < 2.0 * self.spacing);
         let a = self.column_width;
         let g = self.gravity;
         self.samples.push(Sample {
@@ -140,30 +151,25 @@ impl Probe {
         Some(((sum / points.len() as f64).sqrt(), [first_t, last_t]))
     }
 
-    /// `front` and `height` against Martin & Moyce over the experiment's range (those the run
-    /// covers).
+    /// `front` and `height` against Martin & Moyce over the experiment's range, and
+    /// `front_t3`, the front over T ≤ 3 (before the wave meets the far wall 5a away), each
+    /// where the run covers it.
     pub fn reference_errors(&self) -> Vec<ReferenceError> {
-        let mut out = Vec::new();
-        if let Some((rms, range)) = self.rms(&martin_moyce_front(), |s| s.big_t, |s| s.z, f64::INFINITY) {
-            out.push(ReferenceError {
-                name: "front".into(),
+        let front = martin_moyce_front();
+        [
+            ("front", self.rms(&front, |s| s.big_t, |s| s.z, f64::INFINITY)),
+            ("front_t3", self.rms(&front, |s| s.big_t, |s| s.z, 3.0)),
+            ("height", self.rms(&martin_moyce_height(), |s| s.tau, |s| s.eta, f64::INFINITY)),
+        ]
+        .into_iter()
+        .filter_map(|(name, r)| {
+            r.map(|(rms, range)| ReferenceError {
+                name: name.into(),
                 rms,
                 range,
-            });
-        }
-        if let Some((rms, range)) = self.rms(&martin_moyce_height(), |s| s.tau, |s| s.eta, f64::INFINITY) {
-            out.push(ReferenceError {
-                name: "height".into(),
-                rms,
-                range,
-            });
-        }
-        out
-    }
-
-    /// RMS of the front against the experiment for T ≤ `upto`.
-    pub fn front_rms_upto(&self, upto: f64) -> Option<f64> {
-        self.rms(&martin_moyce_front(), |s| s.big_t, |s| s.z, upto).map(|r| r.0)
+            })
+        })
+        .collect()
     }
 }
 
@@ -184,6 +190,11 @@ mod tests {
     #[test]
     fn rms_interpolates_and_needs_the_whole_range() {
         let mut p = Probe {
+            axis: 0,
+            direction: 1.0,
+            back: 0.0,
+            up: 1,
+            floor: 0.0,
             column_width: 1.0,
             column_height: 2.0,
             gravity: 1.0,
