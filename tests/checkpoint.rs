@@ -65,6 +65,14 @@ fn poiseuille_with_reference_and_averaging_resumes_bit_for_bit() {
 }
 
 #[test]
+fn the_adams_bashforth_step_resumes_bit_for_bit() {
+    // the last step's rates go with the checkpoint, and are reordered with the particles
+    let mut c = poiseuille("fixed_particles");
+    c.time.integrator = sph_core::config::IntegratorKind::AdamsBashforth;
+    resumes_bit_for_bit(&c, 263);
+}
+
+#[test]
 fn poiseuille_with_mirror_walls_resumes_bit_for_bit() {
     resumes_bit_for_bit(&poiseuille("mirror"), 300);
 }

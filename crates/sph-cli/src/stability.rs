@@ -20,7 +20,7 @@ use crate::output::write;
 
 #[derive(clap::Args)]
 #[command(after_help = "\
-For each integrator (predictor_corrector, rk4) and each wall treatment the case builds with \
+For each integrator (predictor_corrector, adams_bashforth, rk4) and each wall treatment the case builds with \
 (its own, with its settings, and fixed_particles, mirror, lennard_jones with their defaults), \
 bisects time.cfl in (0, --max-cfl] down to --tolerance. Writes DIR/stability.csv and \
 DIR/stability.json (one row per integrator and walls: limited_by, the smallest limit (s) and \
@@ -51,7 +51,11 @@ pub struct Args {
 }
 
 const WALLS: [&str; 3] = ["fixed_particles", "mirror", "lennard_jones"];
-const INTEGRATORS: [IntegratorKind; 2] = [IntegratorKind::PredictorCorrector, IntegratorKind::Rk4];
+const INTEGRATORS: [IntegratorKind; 3] = [
+    IntegratorKind::PredictorCorrector,
+    IntegratorKind::AdamsBashforth,
+    IntegratorKind::Rk4,
+];
 
 /// The result for one integrator and wall treatment.
 struct Row {
@@ -153,7 +157,7 @@ fn plot(path: &Path, rows: &[Row], max_cfl: f64) -> Result<()> {
     if text {
         builder
             .caption(
-                "largest stable time.cfl (p-c: predictor-corrector; dashed: the limits)",
+                "largest stable time.cfl (p-c: predictor-corrector, a-b: Adams-Bashforth; dashed: the limits)",
                 ("sans-serif", 20),
             )
             .x_label_area_size(60)
@@ -167,7 +171,11 @@ fn plot(path: &Path, rows: &[Row], max_cfl: f64) -> Result<()> {
         let i = x.round();
         match rows.get(i as usize) {
             Some(r) if (x - i).abs() < 1e-9 && i >= 0.0 => {
-                let integrator = if r.integrator == "rk4" { "rk4" } else { "p-c" };
+                let integrator = match r.integrator {
+                    "predictor_corrector" => "p-c",
+                    "adams_bashforth" => "a-b",
+                    other => other,
+                };
                 format!("{integrator} / {}", r.walls.replace("fixed_particles", "fixed"))
             }
             _ => String::new(),

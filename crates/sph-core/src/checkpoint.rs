@@ -32,6 +32,8 @@ pub struct Checkpoint {
     /// The fluid and wall particles in their current order (the run reorders them).
     pub(crate) particles: ParticleState,
     pub(crate) interactions: u64,
+    #[serde(default)]
+    pub(crate) gathers: u64,
     #[serde(with = "any_f64")]
     pub(crate) max_accel: f64,
     pub(crate) errors: Vec<ErrorRecord>,
@@ -54,6 +56,10 @@ pub struct Checkpoint {
     pub(crate) probe_samples: Vec<Sample>,
     /// E₀ of the energy monitor.
     pub(crate) initial_energy: Option<f64>,
+    /// The last step's dρ/dt (fluid and wall) and dv/dt (fluid, flattened), where the scheme
+    /// reuses them (Adams-Bashforth) and a step has been taken.
+    #[serde(default)]
+    pub(crate) rates_before: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// Particle fields, vectors flattened (N × dimension).

@@ -351,7 +351,7 @@ pub struct Time {
     /// Factor on the stability limits for the adaptive step (default 1).
     #[serde(default = "default_cfl")]
     pub cfl: f64,
-    /// "predictor_corrector" (default) or "rk4".
+    /// "predictor_corrector" (default), "adams_bashforth" or "rk4".
     #[serde(default)]
     pub integrator: IntegratorKind,
     /// Accept a fixed `dt` above the stability limits (default false: refused).
@@ -370,6 +370,8 @@ pub enum IntegratorKind {
     /// Monaghan's predictor-corrector (two evaluations per step; the explicit midpoint rule).
     #[default]
     PredictorCorrector,
+    /// Second-order Adams-Bashforth (one evaluation per step, the last step's rates reused).
+    AdamsBashforth,
     /// Classical fourth-order Runge-Kutta (four evaluations per step).
     Rk4,
 }
@@ -379,6 +381,7 @@ impl IntegratorKind {
     pub fn name(self) -> &'static str {
         match self {
             Self::PredictorCorrector => "predictor_corrector",
+            Self::AdamsBashforth => "adams_bashforth",
             Self::Rk4 => "rk4",
         }
     }

@@ -73,17 +73,19 @@ impl<const D: usize> Particles<D> {
 
     /// Reorders the particles in `range` so that the one at `order[k]` moves to `range.start + k`.
     pub fn permute(&mut self, start: usize, order: &[usize]) {
-        fn apply<T: Copy>(v: &mut [T], start: usize, order: &[usize]) {
-            let moved: Vec<T> = order.iter().map(|&i| v[i]).collect();
-            v[start..start + order.len()].copy_from_slice(&moved);
-        }
-        apply(&mut self.pos, start, order);
-        apply(&mut self.vel, start, order);
-        apply(&mut self.rho, start, order);
-        apply(&mut self.p, start, order);
-        apply(&mut self.mass, start, order);
-        apply(&mut self.kind, start, order);
-        apply(&mut self.plane, start, order);
-        apply(&mut self.id, start, order);
+        permute(&mut self.pos, start, order);
+        permute(&mut self.vel, start, order);
+        permute(&mut self.rho, start, order);
+        permute(&mut self.p, start, order);
+        permute(&mut self.mass, start, order);
+        permute(&mut self.kind, start, order);
+        permute(&mut self.plane, start, order);
+        permute(&mut self.id, start, order);
     }
+}
+
+/// Moves `v[order[k]]` to `v[start + k]`, as [`Particles::permute`] does with each field.
+pub fn permute<T: Copy>(v: &mut [T], start: usize, order: &[usize]) {
+    let moved: Vec<T> = order.iter().map(|&i| v[i]).collect();
+    v[start..start + order.len()].copy_from_slice(&moved);
 }

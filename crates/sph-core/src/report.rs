@@ -76,6 +76,10 @@ pub struct Summary {
     pub passes: Vec<String>,
     /// Particle-pair evaluations in the run.
     pub interactions: u64,
+    /// Evaluations of the rates whose fluid particles gathered from all their neighbours (a
+    /// cell sweep, or Verlet lists whose pairs reach a block of the symmetric sum) instead of
+    /// taking each pair once.
+    pub gathers: u64,
     pub integrator: String,
     pub walls: String,
     pub spacing: f64,

@@ -16,13 +16,13 @@ use crate::config::MonitorAction;
 use crate::dam_break::{Probe, Sample};
 use crate::domain::Domain;
 use crate::grid::Grid;
-use crate::integrate::{Limits, Tableau};
+use crate::integrate::{Limits, Tableau, adams_bashforth};
 use crate::kernel::Quartic;
 use crate::monitors::{Monitors, Peaks, hint};
 use crate::neighbours::{NeighbourList, Neighbours};
-use crate::particles::{Kind, Particles, Vector};
+use crate::particles::{Kind, Particles, Vector, permute};
 use crate::physics::eos::Tait;
-use crate::physics::rates::Rates;
+use crate::physics::rates::{Rates, Scratch};
 use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, Mirrors, Plane};
 use crate::report::{Counts, Crossing, ErrorRecord, MAX_CROSSINGS, Profile, ProfileRow, StepStats, Summary};
 
@@ -83,6 +83,12 @@ pub struct Simulation<const D: usize> {
     steps: u64,
     drho: Vec<f64>,
     acc: Vec<Vector<D>>,
+    /// The last step's rates, which a multistep scheme reuses (empty before its first step and
+    /// for the other schemes).
+    drho_before: Vec<f64>,
+    acc_before: Vec<Vector<D>>,
+    /// The pair loop's per-particle factors.
+    scratch: Scratch,
     x0: Vec<Vector<D>>,
     v0: Vec<Vector<D>>,
     rho0: Vec<f64>,
@@ -90,6 +96,8 @@ pub struct Simulation<const D: usize> {
     sum_v: Vec<Vector<D>>,
     sum_rho: Vec<f64>,
     interactions: u64,
+    /// Evaluations whose fluid particles gathered from all their neighbours.
+    gathers: u64,
     max_accel: f64,
     errors: Vec<ErrorRecord>,
     profiles: Vec<Profile>,
@@ -138,6 +146,9 @@ impl<const D: usize> Simulation<D> {
             steps: 0,
             drho: vec![0.0; n_real],
             acc: vec![Vector::zeros(); n_fluid],
+            drho_before: Vec::new(),
+            acc_before: Vec::new(),
+            scratch: Scratch::default(),
             x0: Vec::new(),
             v0: Vec::new(),
             rho0: Vec::new(),
@@ -145,6 +156,7 @@ impl<const D: usize> Simulation<D> {
             sum_v: vec![Vector::zeros(); n_fluid],
             sum_rho: vec![0.0; n_real],
             interactions: 0,
+            gathers: 0,
             max_accel,
             errors: Vec::new(),
             profiles: Vec::new(),
@@ -473,6 +485,66 @@ impl<const D: usize> Simulation<D> {
             self.rho0.clear();
             self.rho0.extend_from_slice(&p.rho[..nr]);
         }
+        if self.s.tableau.multistep {
+            self.adams_bashforth(dt);
+        } else {
+            self.runge_kutta(dt);
+        }
+        // the adaptive step's force limit, and the hint of a diagnosis with a fixed one
+        let body = self.s.body.map_or(0.0, |b| b.norm());
+        self.max_accel = self
+            .acc
+            .par_iter()
+            .with_min_len(MIN_LEN)
+            .map(|a| a.norm())
+            .reduce(|| body, f64::max);
+        if self.s.tableau.multistep {
+            self.drho_before.clone_from(&self.drho);
+            self.acc_before.clone_from(&self.acc);
+        }
+    }
+
+    /// The second-order Adams-Bashforth step ([`adams_bashforth`]) for the densities and
+    /// velocities, vⁿ⁺¹ = vⁿ + Δv, and the trapezoidal rule for the positions,
+    /// xⁿ⁺¹ = xⁿ + dt (vⁿ + vⁿ⁺¹)/2 = xⁿ + dt (vⁿ + Δv/2): one evaluation.
+    fn adams_bashforth(&mut self, dt: f64) {
+        let (nf, nr) = (self.s.n_fluid, self.n_real);
+        self.evaluate();
+        let dt_before = if self.drho_before.is_empty() { 0.0 } else { self.last_dt };
+        let (w, w_before) = adams_bashforth(dt, dt_before);
+        self.drho_before.resize(nr, 0.0);
+        self.acc_before.resize(nf, Vector::zeros());
+        let p = &mut self.s.particles;
+        let domain = &self.s.domain;
+        let (pos_fluid, pos_wall) = p.pos[..nr].split_at_mut(nf);
+        let (vel_fluid, vel_wall) = p.vel[..nr].split_at_mut(nf);
+        pos_fluid
+            .par_iter_mut()
+            .zip(vel_fluid)
+            .zip(&self.acc)
+            .zip(&self.acc_before)
+            .with_min_len(MIN_LEN)
+            .for_each(|(((x, v), a), a_before)| {
+                let dv = a * w + a_before * w_before;
+                *x += (*v + dv * 0.5) * dt;
+                domain.wrap(x);
+                *v += dv;
+            });
+        pos_wall.par_iter_mut().zip(&*vel_wall).with_min_len(MIN_LEN).for_each(|(x, v)| {
+            *x += v * dt;
+            domain.wrap(x);
+        });
+        p.rho[..nr]
+            .par_iter_mut()
+            .zip(&self.drho)
+            .zip(&self.drho_before)
+            .with_min_len(MIN_LEN)
+            .for_each(|((r, d), d_before)| *r += d * w + d_before * w_before);
+    }
+
+    /// A Runge-Kutta step: the stages of the tableau, each from the one before.
+    fn runge_kutta(&mut self, dt: f64) {
+        let (nf, nr) = (self.s.n_fluid, self.n_real);
         self.sum_x.iter_mut().for_each(|x| *x = Vector::zeros());
         self.sum_v.iter_mut().for_each(|x| *x = Vector::zeros());
         self.sum_rho.iter_mut().for_each(|x| *x = 0.0);
@@ -548,14 +620,6 @@ impl<const D: usize> Simulation<D> {
             .zip(&self.sum_rho)
             .with_min_len(MIN_LEN)
             .for_each(|((r, r0), s)| *r = r0 + s * dt);
-        // the adaptive step's force limit, and the hint of a diagnosis with a fixed one
-        let body = self.s.body.map_or(0.0, |b| b.norm());
-        self.max_accel = self
-            .acc
-            .par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|a| a.norm())
-            .reduce(|| body, f64::max);
     }
 
     /// Fills `drho` and `acc` from the current state.
@@ -580,7 +644,12 @@ impl<const D: usize> Simulation<D> {
         if let Some(e) = &self.s.extrapolated {
             e.apply(p, &self.s.grid, nf, nr, &eos, floor);
         }
-        self.interactions += self.s.rates.compute(p, neighbours, self.s.n_fluid, &mut self.drho, &mut self.acc);
+        let e = self
+            .s
+            .rates
+            .compute(p, neighbours, nf, &mut self.scratch, &mut self.drho, &mut self.acc);
+        self.interactions += e.interactions;
+        self.gathers += u64::from(e.gathered);
         if let Some(lj) = &self.s.lennard_jones {
             lj.apply(p, &mut self.acc, self.s.n_fluid);
         }
@@ -622,6 +691,12 @@ impl<const D: usize> Simulation<D> {
             let mut order: Vec<usize> = (start..end).collect();
             order.sort_by_key(|&i| cells[i]);
             self.s.particles.permute(start, &order);
+            if !self.drho_before.is_empty() {
+                permute(&mut self.drho_before, start, &order);
+                if start < nf {
+                    permute(&mut self.acc_before, start, &order);
+                }
+            }
         }
         if let Some(lists) = &mut self.s.neighbours {
             lists.invalidate();
@@ -646,6 +721,7 @@ impl<const D: usize> Simulation<D> {
             monitors: self.peaks,
             passes: self.s.passes.clone(),
             interactions: self.interactions,
+            gathers: self.gathers,
             integrator: self.s.integrator.clone(),
             walls: self.s.walls.clone(),
             spacing: self.s.spacing,

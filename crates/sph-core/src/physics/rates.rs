@@ -37,16 +37,35 @@ pub trait Rates<const D: usize>: Send + Sync {
     fn names(&self) -> Vec<&'static str>;
 
     /// Fills `drho` for the particles `0..n_real` (fluid, then wall) and `acc` for the fluid
-    /// particles `0..n_fluid`, from pressures already in `particles.p`. Returns the number of
-    /// pair evaluations (each pair counted once per particle it acts on).
+    /// particles `0..n_fluid`, from pressures already in `particles.p`, with `scratch` for the
+    /// per-particle factors.
     fn compute(
         &self,
         particles: &Particles<D>,
         neighbours: Neighbours<'_, D>,
         n_fluid: usize,
+        scratch: &mut Scratch,
         drho: &mut [f64],
         acc: &mut [Vector<D>],
-    ) -> u64;
+    ) -> Evaluation;
+}
+
+/// What one evaluation of the pair loop did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Evaluation {
+    /// Pair evaluations, each pair counted once per particle it acts on.
+    pub interactions: u64,
+    /// Whether the fluid particles gathered from all their neighbours (a cell sweep, or Verlet
+    /// lists whose pairs reach a block or further) instead of taking each pair once.
+    pub gathered: bool,
+}
+
+/// Buffers for the per-particle factors 1/ρ and p/ρ², kept from one evaluation to the next so
+/// that the step loop allocates nothing.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    inv_rho: Vec<f64>,
+    p_rho2: Vec<f64>,
 }
 
 /// The pair loop specialised for one kernel and one set of terms.
@@ -67,29 +86,34 @@ struct Fields<'a, const D: usize> {
     vel: &'a [Vector<D>],
     rho: &'a [f64],
     mass: &'a [f64],
-    inv_rho: Vec<f64>,
-    p_rho2: Vec<f64>,
+    inv_rho: &'a [f64],
+    p_rho2: &'a [f64],
 }
 
 impl<'a, const D: usize> Fields<'a, D> {
-    fn new(particles: &'a Particles<D>) -> Self {
+    fn new(particles: &'a Particles<D>, scratch: &'a mut Scratch) -> Self {
         let n = particles.len();
         let rho = &particles.rho[..n];
-        let inv_rho: Vec<f64> = rho.par_iter().with_min_len(4096).map(|r| 1.0 / r).collect();
-        let p_rho2 = particles.p[..n]
-            .par_iter()
-            .zip(&inv_rho)
+        scratch.inv_rho.resize(n, 0.0);
+        scratch.p_rho2.resize(n, 0.0);
+        scratch
+            .inv_rho
+            .par_iter_mut()
+            .zip(scratch.p_rho2.par_iter_mut())
+            .zip(rho.par_iter().zip(&particles.p[..n]))
             .with_min_len(4096)
-            .map(|(p, i)| p * i * i)
-            .collect();
+            .for_each(|((i, q), (r, p))| {
+                *i = 1.0 / r;
+                *q = p * *i * *i;
+            });
         Self {
             particles,
             pos: &particles.pos[..n],
             vel: &particles.vel[..n],
             rho,
             mass: &particles.mass[..n],
-            inv_rho,
-            p_rho2,
+            inv_rho: &scratch.inv_rho,
+            p_rho2: &scratch.p_rho2,
         }
     }
 
@@ -103,31 +127,16 @@ impl<'a, const D: usize> Fields<'a, D> {
     }
 }
 
-/// Fluid particles per block of the symmetric sum: fixed by their number alone, at least
-/// [`MIN_BLOCK`] and about a sixteenth of them, so that two threads share eight blocks each.
+/// Fluid particles per block of the symmetric sum: fixed by their number alone, about a
+/// sixteenth of them within [`MIN_BLOCK`, `MAX_BLOCK`], so that the number of blocks (and of
+/// units that can run at once, half of it) grows with the particle count past 16 · `MAX_BLOCK`.
 fn block_size(n_fluid: usize) -> usize {
-    MIN_BLOCK.max(n_fluid.div_ceil(16))
+    n_fluid.div_ceil(16).clamp(MIN_BLOCK, MAX_BLOCK)
 }
 
 const MIN_BLOCK: usize = 1024;
-
-/// The units of one phase of the symmetric sum: blocks `phase`, `phase + 2`, … each with the
-/// block after it, as (first particle, drho, acc).
-#[allow(clippy::type_complexity)]
-fn units<'s, const D: usize>(
-    drho: &'s mut [f64],
-    acc: &'s mut [Vector<D>],
-    block: usize,
-    phase: usize,
-) -> Vec<(usize, &'s mut [f64], &'s mut [Vector<D>])> {
-    let skip = (phase * block).min(drho.len());
-    drho[skip..]
-        .chunks_mut(2 * block)
-        .zip(acc[skip..].chunks_mut(2 * block))
-        .enumerate()
-        .map(|(i, (d, a))| (skip + 2 * block * i, d, a))
-        .collect()
-}
+/// 131 blocks, 65 or 66 units per phase, at 10⁶ fluid particles.
+const MAX_BLOCK: usize = 7680;
 
 impl<const D: usize, K, V, F, N> Rates<D> for PairRates<K, V, F, N>
 where
@@ -148,21 +157,25 @@ where
         particles: &Particles<D>,
         neighbours: Neighbours<'_, D>,
         n_fluid: usize,
+        scratch: &mut Scratch,
         drho: &mut [f64],
         acc: &mut [Vector<D>],
-    ) -> u64 {
-        let f = Fields::new(particles);
+    ) -> Evaluation {
+        let f = Fields::new(particles, scratch);
         let (drho_fluid, drho_wall) = drho.split_at_mut(n_fluid);
         let acc = &mut acc[..n_fluid];
         let block = block_size(n_fluid);
-        let fluid = match neighbours {
+        let (fluid, gathered) = match neighbours {
             // pairs reaching a block or further would write outside the two blocks of a unit
             Neighbours::Lists(lists) if lists.span() < block || lists.pair_span(f.pos) < block => {
-                self.fluid_pairs(&f, lists, block, drho_fluid, acc)
+                (self.fluid_pairs(&f, lists, block, drho_fluid, acc), false)
             }
-            _ => self.fluid_rows(&f, neighbours, drho_fluid, acc),
+            _ => (self.fluid_rows(&f, neighbours, drho_fluid, acc), true),
         };
-        fluid + self.wall_rows(&f, neighbours, n_fluid, drho_wall)
+        Evaluation {
+            interactions: fluid + self.wall_rows(&f, neighbours, n_fluid, drho_wall),
+            gathered,
+        }
     }
 }
 
@@ -254,9 +267,14 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
         acc.par_iter_mut().with_min_len(4096).for_each(|a| *a = Vector::zeros());
         let mut count = 0;
         for phase in 0..2 {
-            count += units(drho, acc, block, phase)
-                .into_par_iter()
-                .map(|(lo, dr, ac)| {
+            // the units of the phase: blocks phase, phase + 2, … each with the block after it
+            let skip = (phase * block).min(n_fluid);
+            count += drho[skip..]
+                .par_chunks_mut(2 * block)
+                .zip(acc[skip..].par_chunks_mut(2 * block))
+                .enumerate()
+                .map(|(i, (dr, ac))| {
+                    let lo = skip + 2 * block * i;
                     let mut count = 0u64;
                     for a in lo..(lo + block).min(n_fluid) {
                         let (va, side_a) = (f.vel[a], f.side(a));
@@ -393,7 +411,7 @@ mod tests {
     }
 
     /// drho, acc and the count from the Verlet lists and from a cell sweep.
-    fn both(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> [(Vec<f64>, Vec<Vector<2>>, u64); 2] {
+    fn both(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> [(Vec<f64>, Vec<Vector<2>>, Evaluation); 2] {
         let r = rates();
         let radius = r.kernel.radius();
         let lists = lists(p, n_fluid, domain);
@@ -401,13 +419,14 @@ mod tests {
         grid.build(&p.pos);
         [Neighbours::Lists(&lists), Neighbours::Cells(&grid)].map(|n| {
             let (mut drho, mut acc) = (vec![0.0; p.len()], vec![Vector::zeros(); n_fluid]);
-            let count = r.compute(p, n, n_fluid, &mut drho, &mut acc);
-            (drho, acc, count)
+            let e = r.compute(p, n, n_fluid, &mut Scratch::default(), &mut drho, &mut acc);
+            (drho, acc, e)
         })
     }
 
-    fn assert_close(lists: &(Vec<f64>, Vec<Vector<2>>, u64), cells: &(Vec<f64>, Vec<Vector<2>>, u64)) {
-        assert_eq!(lists.2, cells.2, "pair count");
+    fn assert_close(lists: &(Vec<f64>, Vec<Vector<2>>, Evaluation), cells: &(Vec<f64>, Vec<Vector<2>>, Evaluation)) {
+        assert_eq!(lists.2.interactions, cells.2.interactions, "pair count");
+        assert!(cells.2.gathered);
         let scale_rho = cells.0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let scale_acc = cells.1.iter().fold(0.0f64, |m, x| m.max(x.norm()));
         for (i, (a, b)) in lists.0.iter().zip(&cells.0).enumerate() {
@@ -425,6 +444,7 @@ mod tests {
         assert!(block_size(n_fluid) < n_fluid / 4);
         assert!(reach(&p, n_fluid, domain) < 0.5);
         let [lists, cells] = both(&p, n_fluid, domain);
+        assert!(!lists.2.gathered);
         assert_close(&lists, &cells);
     }
 
@@ -434,22 +454,35 @@ mod tests {
         let (p, n_fluid, domain) = scene(120, true);
         assert!(reach(&p, n_fluid, domain) > 1.0);
         let [lists, cells] = both(&p, n_fluid, domain);
+        assert!(lists.2.gathered);
         assert_close(&lists, &cells);
     }
 
     #[test]
+    fn blocks_grow_in_number_with_the_particles() {
+        assert_eq!(block_size(10_000), MIN_BLOCK);
+        assert_eq!(block_size(100_000), 6250);
+        assert!(1_000_000usize.div_ceil(block_size(1_000_000)) >= 128);
+        assert!(10_000_000usize.div_ceil(block_size(10_000_000)) >= 1280);
+    }
+
+    #[test]
     fn pairs_evaluated_once_give_the_same_bits_on_any_thread_count() {
-        let (p, n_fluid, domain) = scene(100, false);
-        let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| both(&p, n_fluid, domain)[0].clone())
-        };
-        let one = run(1);
-        for threads in [2, 3] {
-            let other = run(threads);
-            assert_eq!(one.2, other.2);
-            assert!(one.0.iter().zip(&other.0).all(|(a, b)| a.to_bits() == b.to_bits()));
-            assert!(one.1.iter().zip(&other.1).all(|(a, b)| a == b));
+        // 10 blocks of the smallest size, and 21 of the largest
+        for side in [100, 400] {
+            let (p, n_fluid, domain) = scene(side, false);
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                pool.install(|| both(&p, n_fluid, domain)[0].clone())
+            };
+            let one = run(1);
+            assert!(!one.2.gathered);
+            for threads in [2, 3, 7] {
+                let other = run(threads);
+                assert_eq!(one.2, other.2);
+                assert!(one.0.iter().zip(&other.0).all(|(a, b)| a.to_bits() == b.to_bits()));
+                assert!(one.1.iter().zip(&other.1).all(|(a, b)| a == b));
+            }
         }
     }
 }

@@ -1,7 +1,8 @@
 //! A simulation's evolving state out to a [`Checkpoint`] and back in.
 //!
 //! The scene (kernel, passes, walls, monitors' bounds) is rebuilt from the case; what a
-//! checkpoint holds is what the steps change. The scratch arrays of a step (`x0`, sums, rates),
+//! checkpoint holds is what the steps change, with the last step's rates where the scheme
+//! reuses them. The scratch arrays of a step (`x0`, sums, rates of the other schemes),
 //! the cell grid and the Verlet lists are rebuilt by the next step before they are read (the
 //! lists' order, and so the sums, do not depend on when they were built), and mirror particles
 //! at its first evaluation, so they are left out.
@@ -51,6 +52,7 @@ impl<const D: usize> Simulation<D> {
                 id: p.id[..n].to_vec(),
             },
             interactions: self.interactions,
+            gathers: self.gathers,
             max_accel: self.max_accel,
             errors: self.errors.clone(),
             profiles: self.profiles.clone(),
@@ -70,6 +72,12 @@ impl<const D: usize> Simulation<D> {
             warnings: self.warnings.clone(),
             probe_samples: self.probe_samples().to_vec(),
             initial_energy: self.s.monitors.energy.as_ref().map(|e| e.initial),
+            rates_before: (!self.drho_before.is_empty()).then(|| {
+                (
+                    self.drho_before.clone(),
+                    self.acc_before.iter().flat_map(|a| a.iter().copied()).collect(),
+                )
+            }),
         }
     }
 
@@ -92,6 +100,15 @@ impl<const D: usize> Simulation<D> {
                 self.s.n_fluid
             )));
         }
+        let vectors = |flat: &[f64]| flat.chunks_exact(D).map(Vector::<D>::from_column_slice).collect::<Vec<_>>();
+        let (drho_before, acc_before) = match c.rates_before {
+            Some((drho, acc)) if drho.len() == n && acc.len() == self.s.n_fluid * D => (drho, vectors(&acc)),
+            Some(_) => return Err(misfit("the last step's rates are of another size")),
+            None if self.s.tableau.multistep && c.steps > 0 => {
+                return Err(misfit("it lacks the last step's rates, which the multistep scheme reuses"));
+            }
+            None => (Vec::new(), Vec::new()),
+        };
         let kind = q
             .kind
             .iter()
@@ -101,7 +118,6 @@ impl<const D: usize> Simulation<D> {
                 _ => Err(misfit(format!("particle kind {k}"))),
             })
             .collect::<Result<Vec<_>>>()?;
-        let vectors = |flat: &[f64]| flat.chunks_exact(D).map(Vector::<D>::from_column_slice).collect();
         let p = &mut self.s.particles;
         p.truncate(n);
         p.pos = vectors(&q.pos);
@@ -134,6 +150,7 @@ impl<const D: usize> Simulation<D> {
         self.time = c.time;
         self.steps = c.steps;
         self.interactions = c.interactions;
+        self.gathers = c.gathers;
         self.max_accel = c.max_accel;
         self.errors = c.errors;
         self.profiles = c.profiles;
@@ -145,6 +162,8 @@ impl<const D: usize> Simulation<D> {
         self.dt_max = c.dt_max;
         self.limited_by = known(&LIMITS, &c.limited_by, "limit")?;
         self.last_dt = c.last_dt;
+        self.drho_before = drho_before;
+        self.acc_before = acc_before;
         self.lost = c.lost;
         self.crossings = c.crossings;
         self.peaks = c.peaks;
