@@ -56,10 +56,11 @@ pub struct Checkpoint {
     pub(crate) probe_samples: Vec<Sample>,
     /// E₀ of the energy monitor.
     pub(crate) initial_energy: Option<f64>,
-    /// The last step's dρ/dt (fluid and wall) and dv/dt (fluid, flattened), where the scheme
-    /// reuses them (Adams-Bashforth) and a step has been taken.
+    /// Where the scheme reuses them (Adams-Bashforth), the rates at the start of the last two
+    /// steps, the latest first, as (dt of that step, dρ/dt of fluid and wall, dv/dt of fluid
+    /// flattened).
     #[serde(default)]
-    pub(crate) rates_before: Option<(Vec<f64>, Vec<f64>)>,
+    pub(crate) earlier_rates: Vec<(f64, Vec<f64>, Vec<f64>)>,
 }
 
 /// Particle fields, vectors flattened (N × dimension).

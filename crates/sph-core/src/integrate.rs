@@ -1,21 +1,22 @@
 //! Time integration: explicit Runge-Kutta schemes whose stages each use only the one before
-//! (the predictor-corrector and RK4), the second-order Adams-Bashforth step, which evaluates
-//! the rates once per step and reuses the last step's, and the time-step limits of Morris et
-//! al. (1997).
+//! (the predictor-corrector and RK4), the third-order Adams-Bashforth step, which evaluates
+//! the rates once per step and reuses those of the two steps before, and the time-step limits
+//! of Morris et al. (1997).
 
 use serde::Serialize;
 
 use crate::config::IntegratorKind;
 
 /// y_{s+1} = y₀ + a_{s+1} dt k_s for the stages, then y₁ = y₀ + dt Σ b_s k_s; or, where
-/// `multistep`, the one stage's rates with the last step's, as [`adams_bashforth`] weighs them.
+/// `multistep`, the one stage's rates with those of the steps before, as [`adams_bashforth`]
+/// weighs them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tableau {
     /// a_s: stage s starts from y₀ + a_s dt k_{s−1} (a₀ unused).
     pub a: &'static [f64],
     /// b_s: weight of stage s in the step.
     pub b: &'static [f64],
-    /// Whether the step also uses the rates of the step before (one stage).
+    /// Whether the step also uses the rates of the steps before (one stage).
     pub multistep: bool,
 }
 
@@ -27,7 +28,7 @@ impl Tableau {
         b: &[0.0, 1.0],
         multistep: false,
     };
-    /// The second-order Adams-Bashforth step: one evaluation.
+    /// The third-order Adams-Bashforth step: one evaluation.
     pub const ADAMS_BASHFORTH: Tableau = Tableau {
         a: &[0.0],
         b: &[1.0],
@@ -54,18 +55,32 @@ impl Tableau {
     }
 }
 
-/// The weights (wₙ, wₙ₋₁) of the rates kⁿ and kⁿ⁻¹ in the second-order Adams-Bashforth step
-/// of size `dt` after one of size `dt_prev`, yⁿ⁺¹ = yⁿ + wₙ kⁿ + wₙ₋₁ kⁿ⁻¹ with
-/// wₙ = dt (1 + r/2), wₙ₋₁ = −dt r/2, r = dt / dt_prev: k extrapolated linearly to the middle of
-/// the step (Hairer, Nørsett & Wanner, Solving ODEs I, §III.5). r is capped at
-/// [`MAX_STEP_RATIO`], so that the step after a very short one (landing on an output time) does
-/// not extrapolate far; without a step before (`dt_prev` = 0) it is Euler's.
-pub fn adams_bashforth(dt: f64, dt_prev: f64) -> (f64, f64) {
-    let r = if dt_prev > 0.0 { (dt / dt_prev).min(MAX_STEP_RATIO) } else { 0.0 };
-    (dt * (1.0 + 0.5 * r), -dt * 0.5 * r)
+/// The weights (wₙ, wₙ₋₁, wₙ₋₂) of the rates kⁿ, kⁿ⁻¹ and kⁿ⁻² in the Adams-Bashforth step
+/// yⁿ⁺¹ = yⁿ + wₙ kⁿ + wₙ₋₁ kⁿ⁻¹ + wₙ₋₂ kⁿ⁻² of size `dt` after steps of `h1` and (before it)
+/// `h2`: the integrals over the step of the Lagrange polynomials through the three rates
+/// (Hairer, Nørsett & Wanner, Solving ODEs I, §III.5), third order; (23, −16, 5) dt/12 for
+/// equal steps. Its stability region holds the imaginary axis up to |λ dt| ≈ 0.72, where the
+/// second-order step (1 + r/2, −r/2) dt, r = dt/h1, amplifies oscillations. With one step
+/// before (`h2` = 0), or a step ratio above [`MAX_STEP_RATIO`] (after a short step landing on
+/// an output time), it is the second-order step with r capped at that ratio; with none
+/// (`h1` = 0), Euler's.
+pub fn adams_bashforth(dt: f64, h1: f64, h2: f64) -> (f64, f64, f64) {
+    if h1 <= 0.0 {
+        return (dt, 0.0, 0.0);
+    }
+    if h2 <= 0.0 || dt > MAX_STEP_RATIO * h1 || h1 > MAX_STEP_RATIO * h2 {
+        let r = (dt / h1).min(MAX_STEP_RATIO);
+        return (dt * (1.0 + 0.5 * r), -dt * 0.5 * r, 0.0);
+    }
+    let (h, h3, h12) = (dt * dt, dt * dt * dt / 3.0, h1 + h2);
+    (
+        (h3 + 0.5 * (2.0 * h1 + h2) * h + h1 * h12 * dt) / (h1 * h12),
+        -(h3 + 0.5 * h12 * h) / (h1 * h2),
+        (h3 + 0.5 * h1 * h) / (h12 * h2),
+    )
 }
 
-/// The largest step ratio r that [`adams_bashforth`] extrapolates over.
+/// The largest ratio of a step to the one before that [`adams_bashforth`] extrapolates over.
 pub const MAX_STEP_RATIO: f64 = 2.0;
 
 /// The stability limits on dt (Morris, Fox & Zhu 1997, eqs. 25–27).
@@ -143,34 +158,48 @@ mod tests {
     }
 
     /// The error of y' = −2y over [0, 1] in `n` steps with Adams-Bashforth, the step lengths
-    /// following `shape` over the interval.
-    fn adams_bashforth_error(n: usize, shape: fn(f64) -> f64) -> f64 {
+    /// following `shape` over the interval, from the exact rates of two steps before t = 0
+    /// (or from none, with `start`).
+    fn adams_bashforth_error(n: usize, shape: fn(f64) -> f64, start: bool) -> f64 {
         let weights: Vec<f64> = (0..n).map(|i| shape(i as f64 / n as f64)).collect();
         let total: f64 = weights.iter().sum();
-        let (mut y, mut k_before, mut dt_before) = (1.0, 0.0, 0.0);
+        let h = weights[0] / total;
+        let (mut k1, mut k2, mut h1, mut h2) = (-2.0 * (2.0 * h).exp(), -2.0 * (4.0 * h).exp(), h, h);
+        if start {
+            (k1, k2, h1, h2) = (0.0, 0.0, 0.0, 0.0);
+        }
+        let mut y = 1.0;
         for dt in weights.iter().map(|w| w / total) {
             let k = -2.0 * y;
-            let (w, w_before) = adams_bashforth(dt, dt_before);
-            y += w * k + w_before * k_before;
-            (k_before, dt_before) = (k, dt);
+            let (w0, w1, w2) = adams_bashforth(dt, h1, h2);
+            y += w0 * k + w1 * k1 + w2 * k2;
+            (k2, k1, h2, h1) = (k1, k, h1, dt);
         }
         (y - (-2.0f64).exp()).abs()
     }
 
     #[test]
-    fn adams_bashforth_is_second_order_with_equal_and_varying_steps() {
+    fn adams_bashforth_is_third_order_with_equal_and_varying_steps() {
         let shapes: [fn(f64) -> f64; 3] = [|_| 1.0, |t| 3.0 - 2.0 * t, |t| 1.0 + 0.5 * (12.0 * t).sin()];
         for shape in shapes {
-            let order = (adams_bashforth_error(80, shape) / adams_bashforth_error(160, shape)).log2();
-            assert!((order - 2.0).abs() < 0.1, "order {order}");
+            let order = (adams_bashforth_error(80, shape, false) / adams_bashforth_error(160, shape, false)).log2();
+            assert!((order - 3.0).abs() < 0.1, "order {order}");
+            // its Euler start leaves it second order
+            let order = (adams_bashforth_error(80, shape, true) / adams_bashforth_error(160, shape, true)).log2();
+            assert!((order - 2.0).abs() < 0.1, "order {order} from the start");
         }
     }
 
     #[test]
-    fn adams_bashforth_starts_with_euler_and_caps_the_step_ratio() {
-        assert_eq!(adams_bashforth(0.1, 0.0), (0.1, 0.0));
-        assert_eq!(adams_bashforth(0.1, 1e-9), adams_bashforth(0.1, 0.05));
-        assert_eq!(adams_bashforth(0.1, 0.1), (0.15000000000000002, -0.05));
+    fn adams_bashforth_starts_lower_and_caps_the_step_ratio() {
+        assert_eq!(adams_bashforth(0.1, 0.0, 0.0), (0.1, 0.0, 0.0));
+        assert_eq!(adams_bashforth(0.1, 0.1, 0.0), (0.15000000000000002, -0.05, 0.0));
+        assert_eq!(adams_bashforth(0.1, 1e-9, 0.1), adams_bashforth(0.1, 0.05, 0.0));
+        assert_eq!(adams_bashforth(0.1, 0.1, 1e-9), adams_bashforth(0.1, 0.1, 0.0));
+        let (w0, w1, w2) = adams_bashforth(0.1, 0.1, 0.1);
+        for (w, exact) in [(w0, 23.0), (w1, -16.0), (w2, 5.0)] {
+            assert!((w - exact * 0.1 / 12.0).abs() < 1e-15);
+        }
     }
 
     #[test]

@@ -83,10 +83,9 @@ pub struct Simulation<const D: usize> {
     steps: u64,
     drho: Vec<f64>,
     acc: Vec<Vector<D>>,
-    /// The last step's rates, which a multistep scheme reuses (empty before its first step and
-    /// for the other schemes).
-    drho_before: Vec<f64>,
-    acc_before: Vec<Vector<D>>,
+    /// The rates of the last two steps, the latest first, which a multistep scheme reuses
+    /// (fewer before its third step, none for the other schemes).
+    earlier: Vec<Earlier<D>>,
     /// The pair loop's per-particle factors.
     scratch: Scratch,
     x0: Vec<Vector<D>>,
@@ -121,6 +120,14 @@ pub struct Simulation<const D: usize> {
     warnings: Vec<String>,
 }
 
+/// The rates at the start of an earlier step, and the size of that step.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Earlier<const D: usize> {
+    pub dt: f64,
+    pub drho: Vec<f64>,
+    pub acc: Vec<Vector<D>>,
+}
+
 /// Per-particle updates are split into rayon tasks of at least this many particles: they are
 /// cheap, and smaller tasks cost more to schedule than to run.
 const MIN_LEN: usize = 8192;
@@ -146,8 +153,7 @@ impl<const D: usize> Simulation<D> {
             steps: 0,
             drho: vec![0.0; n_real],
             acc: vec![Vector::zeros(); n_fluid],
-            drho_before: Vec::new(),
-            acc_before: Vec::new(),
+            earlier: Vec::new(),
             scratch: Scratch::default(),
             x0: Vec::new(),
             v0: Vec::new(),
@@ -499,21 +505,32 @@ impl<const D: usize> Simulation<D> {
             .map(|a| a.norm())
             .reduce(|| body, f64::max);
         if self.s.tableau.multistep {
-            self.drho_before.clone_from(&self.drho);
-            self.acc_before.clone_from(&self.acc);
+            // the oldest entry's buffers take the newest rates
+            if self.earlier.len() < 2 {
+                self.earlier.push(Earlier::default());
+            }
+            self.earlier.rotate_right(1);
+            let latest = &mut self.earlier[0];
+            latest.dt = dt;
+            latest.drho.clone_from(&self.drho);
+            latest.acc.clone_from(&self.acc);
         }
     }
 
-    /// The second-order Adams-Bashforth step ([`adams_bashforth`]) for the densities and
-    /// velocities, vⁿ⁺¹ = vⁿ + Δv, and the trapezoidal rule for the positions,
+    /// The Adams-Bashforth step ([`adams_bashforth`]) for the densities and velocities,
+    /// vⁿ⁺¹ = vⁿ + Δv, and the trapezoidal rule for the positions,
     /// xⁿ⁺¹ = xⁿ + dt (vⁿ + vⁿ⁺¹)/2 = xⁿ + dt (vⁿ + Δv/2): one evaluation.
     fn adams_bashforth(&mut self, dt: f64) {
         let (nf, nr) = (self.s.n_fluid, self.n_real);
         self.evaluate();
-        let dt_before = if self.drho_before.is_empty() { 0.0 } else { self.last_dt };
-        let (w, w_before) = adams_bashforth(dt, dt_before);
-        self.drho_before.resize(nr, 0.0);
-        self.acc_before.resize(nf, Vector::zeros());
+        // a missing earlier step has weight 0: the current rates stand in for it
+        let rates = |k: usize| {
+            self.earlier
+                .get(k)
+                .map_or((0.0, &self.drho, &self.acc), |e| (e.dt, &e.drho, &e.acc))
+        };
+        let ((h1, drho1, acc1), (h2, drho2, acc2)) = (rates(0), rates(1));
+        let (w0, w1, w2) = adams_bashforth(dt, h1, h2);
         let p = &mut self.s.particles;
         let domain = &self.s.domain;
         let (pos_fluid, pos_wall) = p.pos[..nr].split_at_mut(nf);
@@ -521,11 +538,10 @@ impl<const D: usize> Simulation<D> {
         pos_fluid
             .par_iter_mut()
             .zip(vel_fluid)
-            .zip(&self.acc)
-            .zip(&self.acc_before)
+            .zip(self.acc.par_iter().zip(acc1.par_iter().zip(acc2)))
             .with_min_len(MIN_LEN)
-            .for_each(|(((x, v), a), a_before)| {
-                let dv = a * w + a_before * w_before;
+            .for_each(|((x, v), (a0, (a1, a2)))| {
+                let dv = a0 * w0 + a1 * w1 + a2 * w2;
                 *x += (*v + dv * 0.5) * dt;
                 domain.wrap(x);
                 *v += dv;
@@ -536,10 +552,9 @@ impl<const D: usize> Simulation<D> {
         });
         p.rho[..nr]
             .par_iter_mut()
-            .zip(&self.drho)
-            .zip(&self.drho_before)
+            .zip(self.drho.par_iter().zip(drho1.par_iter().zip(drho2)))
             .with_min_len(MIN_LEN)
-            .for_each(|((r, d), d_before)| *r += d * w + d_before * w_before);
+            .for_each(|(r, (d0, (d1, d2)))| *r += d0 * w0 + d1 * w1 + d2 * w2);
     }
 
     /// A Runge-Kutta step: the stages of the tableau, each from the one before.
@@ -691,10 +706,10 @@ impl<const D: usize> Simulation<D> {
             let mut order: Vec<usize> = (start..end).collect();
             order.sort_by_key(|&i| cells[i]);
             self.s.particles.permute(start, &order);
-            if !self.drho_before.is_empty() {
-                permute(&mut self.drho_before, start, &order);
+            for e in &mut self.earlier {
+                permute(&mut e.drho, start, &order);
                 if start < nf {
-                    permute(&mut self.acc_before, start, &order);
+                    permute(&mut e.acc, start, &order);
                 }
             }
         }

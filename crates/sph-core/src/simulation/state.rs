@@ -1,13 +1,13 @@
 //! A simulation's evolving state out to a [`Checkpoint`] and back in.
 //!
 //! The scene (kernel, passes, walls, monitors' bounds) is rebuilt from the case; what a
-//! checkpoint holds is what the steps change, with the last step's rates where the scheme
+//! checkpoint holds is what the steps change, with the earlier steps' rates where the scheme
 //! reuses them. The scratch arrays of a step (`x0`, sums, rates of the other schemes),
 //! the cell grid and the Verlet lists are rebuilt by the next step before they are read (the
 //! lists' order, and so the sums, do not depend on when they were built), and mirror particles
 //! at its first evaluation, so they are left out.
 
-use super::Simulation;
+use super::{Earlier, Simulation};
 use crate::checkpoint::{Checkpoint, ParticleState};
 use crate::particles::{Kind, Vector};
 use crate::{Error, Result};
@@ -72,12 +72,11 @@ impl<const D: usize> Simulation<D> {
             warnings: self.warnings.clone(),
             probe_samples: self.probe_samples().to_vec(),
             initial_energy: self.s.monitors.energy.as_ref().map(|e| e.initial),
-            rates_before: (!self.drho_before.is_empty()).then(|| {
-                (
-                    self.drho_before.clone(),
-                    self.acc_before.iter().flat_map(|a| a.iter().copied()).collect(),
-                )
-            }),
+            earlier_rates: self
+                .earlier
+                .iter()
+                .map(|e| (e.dt, e.drho.clone(), e.acc.iter().flat_map(|a| a.iter().copied()).collect()))
+                .collect(),
         }
     }
 
@@ -101,14 +100,24 @@ impl<const D: usize> Simulation<D> {
             )));
         }
         let vectors = |flat: &[f64]| flat.chunks_exact(D).map(Vector::<D>::from_column_slice).collect::<Vec<_>>();
-        let (drho_before, acc_before) = match c.rates_before {
-            Some((drho, acc)) if drho.len() == n && acc.len() == self.s.n_fluid * D => (drho, vectors(&acc)),
-            Some(_) => return Err(misfit("the last step's rates are of another size")),
-            None if self.s.tableau.multistep && c.steps > 0 => {
-                return Err(misfit("it lacks the last step's rates, which the multistep scheme reuses"));
+        let most = if self.s.tableau.multistep { 2 } else { 0 };
+        if c.earlier_rates.len() > most {
+            return Err(misfit(format!(
+                "it holds the rates of {} earlier steps where the scheme reuses {most}",
+                c.earlier_rates.len()
+            )));
+        }
+        let mut earlier = Vec::with_capacity(most);
+        for (dt, drho, acc) in c.earlier_rates {
+            if drho.len() != n || acc.len() != self.s.n_fluid * D {
+                return Err(misfit("the earlier steps' rates are of another size"));
             }
-            None => (Vec::new(), Vec::new()),
-        };
+            earlier.push(Earlier {
+                dt,
+                drho,
+                acc: vectors(&acc),
+            });
+        }
         let kind = q
             .kind
             .iter()
@@ -162,8 +171,7 @@ impl<const D: usize> Simulation<D> {
         self.dt_max = c.dt_max;
         self.limited_by = known(&LIMITS, &c.limited_by, "limit")?;
         self.last_dt = c.last_dt;
-        self.drho_before = drho_before;
-        self.acc_before = acc_before;
+        self.earlier = earlier;
         self.lost = c.lost;
         self.crossings = c.crossings;
         self.peaks = c.peaks;
