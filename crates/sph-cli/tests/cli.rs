@@ -203,7 +203,7 @@ fn stability_brackets_the_largest_stable_cfl_per_integrator_and_walls() {
     assert!(out.join("stability.png").metadata().unwrap().len() > 0);
     let mut combos: Vec<String> = rows.iter().map(|r| format!("{}/{}", r["integrator"], r["walls"])).collect();
     combos.dedup();
-    assert_eq!(combos.len(), 6, "{combos:?}");
+    assert_eq!(combos.len(), 9, "{combos:?}");
     // one run of `sph run` at the given factor for the row's integrator and walls: exit code
     let run_at = |row: &serde_json::Value, cfl: f64| {
         let mut c = sph();
