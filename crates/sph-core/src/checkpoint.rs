@@ -32,6 +32,8 @@ pub struct Checkpoint {
     /// The fluid and wall particles in their current order (the run reorders them).
     pub(crate) particles: ParticleState,
     pub(crate) interactions: u64,
+    #[serde(default)]
+    pub(crate) gathers: u64,
     #[serde(with = "any_f64")]
     pub(crate) max_accel: f64,
     pub(crate) errors: Vec<ErrorRecord>,
@@ -54,6 +56,11 @@ pub struct Checkpoint {
     pub(crate) probe_samples: Vec<Sample>,
     /// E₀ of the energy monitor.
     pub(crate) initial_energy: Option<f64>,
+    /// Where the scheme reuses them (Adams-Bashforth), the rates at the start of the last two
+    /// steps, the latest first, as (dt of that step, dρ/dt of fluid and wall, dv/dt of fluid
+    /// flattened).
+    #[serde(default)]
+    pub(crate) earlier_rates: Vec<(f64, Vec<f64>, Vec<f64>)>,
 }
 
 /// Particle fields, vectors flattened (N × dimension).

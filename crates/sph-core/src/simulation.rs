@@ -15,13 +15,13 @@ use crate::column::{Probe, Sample};
 use crate::config::{IntegratorKind, MonitorAction, WallModel};
 use crate::domain::Domain;
 use crate::grid::Grid;
-use crate::integrate::{Limit, Limits, Tableau};
+use crate::integrate::{Limit, Limits, Tableau, adams_bashforth};
 use crate::kernel::Quartic;
 use crate::monitors::{Monitor, Monitors, Peaks, hint};
 use crate::neighbours::{NeighbourList, Neighbours};
-use crate::particles::{Kind, Particles, Vector};
+use crate::particles::{Kind, Particles, Vector, permute};
 use crate::physics::eos::Tait;
-use crate::physics::rates::Rates;
+use crate::physics::rates::{Rates, Scratch};
 use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, Mirrors};
 use crate::reference::ChannelReference;
 use crate::report::{Counts, Crossing, ErrorRecord, MAX_CROSSINGS, Profile, ProfileRow, Status, StepStats, Summary};
@@ -93,6 +93,11 @@ pub struct Simulation<const D: usize> {
     steps: u64,
     drho: Vec<f64>,
     acc: Vec<Vector<D>>,
+    /// The rates of the last two steps, the latest first, which a multistep scheme reuses
+    /// (fewer before its third step, none for the other schemes).
+    earlier: Vec<Earlier<D>>,
+    /// The pair loop's per-particle factors.
+    scratch: Scratch,
     x0: Vec<Vector<D>>,
     v0: Vec<Vector<D>>,
     rho0: Vec<f64>,
@@ -100,6 +105,8 @@ pub struct Simulation<const D: usize> {
     sum_v: Vec<Vector<D>>,
     sum_rho: Vec<f64>,
     interactions: u64,
+    /// Evaluations whose fluid particles gathered from all their neighbours.
+    gathers: u64,
     max_accel: f64,
     errors: Vec<ErrorRecord>,
     profiles: Vec<Profile>,
@@ -121,6 +128,14 @@ pub struct Simulation<const D: usize> {
     tripped: Option<Monitor>,
     /// Monitors beyond their bounds in a run that only warns, the first time each was.
     warnings: Vec<String>,
+}
+
+/// The rates at the start of an earlier step, and the size of that step.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Earlier<const D: usize> {
+    pub dt: f64,
+    pub drho: Vec<f64>,
+    pub acc: Vec<Vector<D>>,
 }
 
 /// Per-particle updates are split into rayon tasks of at least this many particles: they are
@@ -148,6 +163,8 @@ impl<const D: usize> Simulation<D> {
             steps: 0,
             drho: vec![0.0; n_real],
             acc: vec![Vector::zeros(); n_fluid],
+            earlier: Vec::new(),
+            scratch: Scratch::default(),
             x0: Vec::new(),
             v0: Vec::new(),
             rho0: Vec::new(),
@@ -155,6 +172,7 @@ impl<const D: usize> Simulation<D> {
             sum_v: vec![Vector::zeros(); n_fluid],
             sum_rho: vec![0.0; n_real],
             interactions: 0,
+            gathers: 0,
             max_accel,
             errors: Vec::new(),
             profiles: Vec::new(),
@@ -502,7 +520,7 @@ impl<const D: usize> Simulation<D> {
 
     /// One step of size `dt` with the scene's tableau.
     fn advance(&mut self, dt: f64) {
-        let (nf, nr, nm) = (self.s.n_fluid, self.n_real, self.s.n_moving);
+        let (nf, nr) = (self.s.n_fluid, self.n_real);
         {
             let p = &self.s.particles;
             self.x0.clear();
@@ -512,6 +530,82 @@ impl<const D: usize> Simulation<D> {
             self.rho0.clear();
             self.rho0.extend_from_slice(&p.rho[..nr]);
         }
+        if self.s.tableau.multistep {
+            self.adams_bashforth(dt);
+        } else {
+            self.runge_kutta(dt);
+        }
+        // the adaptive step's force limit, and the hint of a diagnosis with a fixed one
+        let body = self.s.body.map_or(0.0, |b| b.norm());
+        self.max_accel = self
+            .acc
+            .par_iter()
+            .with_min_len(MIN_LEN)
+            .map(|a| a.norm())
+            .reduce(|| body, f64::max);
+        if self.s.tableau.multistep {
+            // the oldest entry's buffers take the newest rates
+            if self.earlier.len() < 2 {
+                self.earlier.push(Earlier::default());
+            }
+            self.earlier.rotate_right(1);
+            let latest = &mut self.earlier[0];
+            latest.dt = dt;
+            latest.drho.clone_from(&self.drho);
+            latest.acc.clone_from(&self.acc);
+        }
+    }
+
+    /// The Adams-Bashforth step ([`adams_bashforth`]) for the densities and velocities,
+    /// vⁿ⁺¹ = vⁿ + Δv, and the trapezoidal rule for the positions,
+    /// xⁿ⁺¹ = xⁿ + dt (vⁿ + vⁿ⁺¹)/2 = xⁿ + dt (vⁿ + Δv/2): one evaluation.
+    /// Moving walls take the velocity of their motion at t + dt/2 for their step.
+    fn adams_bashforth(&mut self, dt: f64) {
+        let (nf, nr, nm) = (self.s.n_fluid, self.n_real, self.s.n_moving);
+        if nm > nf {
+            self.move_walls(self.time);
+        }
+        self.evaluate();
+        if nm > nf {
+            self.move_walls(self.time + 0.5 * dt);
+        }
+        // a missing earlier step has weight 0: the current rates stand in for it
+        let rates = |k: usize| {
+            self.earlier
+                .get(k)
+                .map_or((0.0, &self.drho, &self.acc), |e| (e.dt, &e.drho, &e.acc))
+        };
+        let ((h1, drho1, acc1), (h2, drho2, acc2)) = (rates(0), rates(1));
+        let (w0, w1, w2) = adams_bashforth(dt, h1, h2);
+        let p = &mut self.s.particles;
+        let domain = &self.s.domain;
+        let (pos_fluid, pos_wall) = p.pos[..nm].split_at_mut(nf);
+        let (vel_fluid, vel_wall) = p.vel[..nm].split_at_mut(nf);
+        pos_fluid
+            .par_iter_mut()
+            .zip(vel_fluid)
+            .zip(self.acc.par_iter().zip(acc1.par_iter().zip(acc2)))
+            .with_min_len(MIN_LEN)
+            .for_each(|((x, v), (a0, (a1, a2)))| {
+                let dv = a0 * w0 + a1 * w1 + a2 * w2;
+                *x += (*v + dv * 0.5) * dt;
+                domain.wrap(x);
+                *v += dv;
+            });
+        pos_wall.par_iter_mut().zip(&*vel_wall).with_min_len(MIN_LEN).for_each(|(x, v)| {
+            *x += v * dt;
+            domain.wrap(x);
+        });
+        p.rho[..nr]
+            .par_iter_mut()
+            .zip(self.drho.par_iter().zip(drho1.par_iter().zip(drho2)))
+            .with_min_len(MIN_LEN)
+            .for_each(|(r, (d0, (d1, d2)))| *r += d0 * w0 + d1 * w1 + d2 * w2);
+    }
+
+    /// A Runge-Kutta step: the stages of the tableau, each from the one before.
+    fn runge_kutta(&mut self, dt: f64) {
+        let (nf, nr, nm) = (self.s.n_fluid, self.n_real, self.s.n_moving);
         self.sum_x.iter_mut().for_each(|x| *x = Vector::zeros());
         self.sum_v.iter_mut().for_each(|x| *x = Vector::zeros());
         self.sum_rho.iter_mut().for_each(|x| *x = 0.0);
@@ -590,14 +684,6 @@ impl<const D: usize> Simulation<D> {
             .zip(&self.sum_rho)
             .with_min_len(MIN_LEN)
             .for_each(|((r, r0), s)| *r = r0 + s * dt);
-        // the adaptive step's force limit, and the hint of a diagnosis with a fixed one
-        let body = self.s.body.map_or(0.0, |b| b.norm());
-        self.max_accel = self
-            .acc
-            .par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|a| a.norm())
-            .reduce(|| body, f64::max);
     }
 
     /// Fills `drho` and `acc` from the current state.
@@ -622,7 +708,12 @@ impl<const D: usize> Simulation<D> {
         if let Some(e) = &self.s.extrapolated {
             e.apply(p, &self.s.grid, nf, nr, &eos, floor);
         }
-        self.interactions += self.s.rates.compute(p, neighbours, self.s.n_fluid, &mut self.drho, &mut self.acc);
+        let e = self
+            .s
+            .rates
+            .compute(p, neighbours, nf, &mut self.scratch, &mut self.drho, &mut self.acc);
+        self.interactions += e.interactions;
+        self.gathers += u64::from(e.gathered);
         if let Some(lj) = &self.s.lennard_jones {
             lj.apply(p, &mut self.acc, self.s.n_fluid);
         }
@@ -665,6 +756,12 @@ impl<const D: usize> Simulation<D> {
             let mut order: Vec<usize> = (start..end).collect();
             order.sort_by_key(|&i| cells[i]);
             self.s.particles.permute(start, &order);
+            for e in &mut self.earlier {
+                permute(&mut e.drho, start, &order);
+                if start < nf {
+                    permute(&mut e.acc, start, &order);
+                }
+            }
         }
         if let Some(lists) = &mut self.s.neighbours {
             lists.invalidate();
@@ -695,6 +792,7 @@ impl<const D: usize> Simulation<D> {
             monitors: self.peaks,
             passes: self.s.passes.clone(),
             interactions: self.interactions,
+            gathers: self.gathers,
             integrator: self.s.integrator,
             walls: self.s.walls,
             spacing: self.s.spacing,

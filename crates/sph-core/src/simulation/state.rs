@@ -1,12 +1,13 @@
 //! A simulation's evolving state out to a [`Checkpoint`] and back in.
 //!
 //! The scene (kernel, passes, walls, monitors' bounds) is rebuilt from the case; what a
-//! checkpoint holds is what the steps change. The scratch arrays of a step (`x0`, sums, rates),
+//! checkpoint holds is what the steps change, with the earlier steps' rates where the scheme
+//! reuses them. The scratch arrays of a step (`x0`, sums, rates of the other schemes),
 //! the cell grid and the Verlet lists are rebuilt by the next step before they are read (the
 //! lists' order, and so the sums, do not depend on when they were built), and mirror particles
 //! at its first evaluation, so they are left out.
 
-use super::Simulation;
+use super::{Earlier, Simulation};
 use crate::checkpoint::{Checkpoint, ParticleState};
 use crate::particles::{Kind, Vector};
 use crate::{Error, Result};
@@ -37,6 +38,7 @@ impl<const D: usize> Simulation<D> {
                 id: p.id[..n].to_vec(),
             },
             interactions: self.interactions,
+            gathers: self.gathers,
             max_accel: self.max_accel,
             errors: self.errors.clone(),
             profiles: self.profiles.clone(),
@@ -56,6 +58,11 @@ impl<const D: usize> Simulation<D> {
             warnings: self.warnings.clone(),
             probe_samples: self.probe_samples().to_vec(),
             initial_energy: self.s.monitors.energy.as_ref().map(|e| e.initial),
+            earlier_rates: self
+                .earlier
+                .iter()
+                .map(|e| (e.dt, e.drho.clone(), e.acc.iter().flat_map(|a| a.iter().copied()).collect()))
+                .collect(),
         }
     }
 
@@ -78,6 +85,25 @@ impl<const D: usize> Simulation<D> {
                 self.s.n_fluid
             )));
         }
+        let vectors = |flat: &[f64]| flat.chunks_exact(D).map(Vector::<D>::from_column_slice).collect::<Vec<_>>();
+        let most = if self.s.tableau.multistep { 2 } else { 0 };
+        if c.earlier_rates.len() > most {
+            return Err(misfit(format!(
+                "it holds the rates of {} earlier steps where the scheme reuses {most}",
+                c.earlier_rates.len()
+            )));
+        }
+        let mut earlier = Vec::with_capacity(most);
+        for (dt, drho, acc) in c.earlier_rates {
+            if drho.len() != n || acc.len() != self.s.n_fluid * D {
+                return Err(misfit("the earlier steps' rates are of another size"));
+            }
+            earlier.push(Earlier {
+                dt,
+                drho,
+                acc: vectors(&acc),
+            });
+        }
         let kind = q
             .kind
             .iter()
@@ -87,7 +113,6 @@ impl<const D: usize> Simulation<D> {
                 _ => Err(misfit(format!("particle kind {k}"))),
             })
             .collect::<Result<Vec<_>>>()?;
-        let vectors = |flat: &[f64]| flat.chunks_exact(D).map(Vector::<D>::from_column_slice).collect();
         let p = &mut self.s.particles;
         p.truncate(n);
         p.pos = vectors(&q.pos);
@@ -120,6 +145,7 @@ impl<const D: usize> Simulation<D> {
         self.time = c.time;
         self.steps = c.steps;
         self.interactions = c.interactions;
+        self.gathers = c.gathers;
         self.max_accel = c.max_accel;
         self.errors = c.errors;
         self.profiles = c.profiles;
@@ -131,6 +157,7 @@ impl<const D: usize> Simulation<D> {
         self.dt_max = c.dt_max;
         self.limited_by = c.limited_by;
         self.last_dt = c.last_dt;
+        self.earlier = earlier;
         self.lost = c.lost;
         self.crossings = c.crossings;
         self.peaks = c.peaks;
