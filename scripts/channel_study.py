@@ -6,7 +6,12 @@ cases/couette.toml and cases/poiseuille.toml and prints Markdown tables of l2_re
 reference time with particles, steps and wall time. Usage:
 
     scripts/channel_study.py [resolution|timestep|walls|all] [--case couette|poiseuille] [--to-steady] [--out DIR]
+    scripts/channel_study.py reynolds [--case ...] [--re 0.01 50] [--n 20 30 40 50 60 80]
+
+`reynolds`: nu = 0.01 m^2/s, L = 1 m, U0 = Re nu / L (Poiseuille: F = 8 nu U0 / L^2), run to
+t = L^2/nu, with the observed order ln(e1/e2)/ln(n2/n1) between successive resolutions.
 """
+import math
 import argparse
 import json
 import subprocess
@@ -37,16 +42,41 @@ def table(title, rows):
         print("| " + " | ".join(cells) + " |")
 
 
+def reynolds(case, out, re_list, ns):
+    nu = 0.01
+    for re in re_list:
+        u0 = re * nu
+        flow = [f"geometry.top_wall_velocity={u0!r}"] if case == "couette" else [f"forces.body=[{8 * nu * u0!r}, 0.0]"]
+        rows = []
+        for n in ns:
+            sets = flow + [f"fluid.viscosity={nu!r}", f"fluid.max_speed={u0!r}", "time.t_end=100.0", "reference.times=[100.0]",
+                           "averaging.t_start=100.0", f"particles.spacing={1.0 / n!r}", f"averaging.cell_size={1.0 / n!r}"]
+            rows.append((n, run(case, out / f"{case}_re{re:g}_n{n}", sets)))
+        print(f"\n### {case}: Re = {re:g}, t = L^2/nu, fixed wall particles, predictor-corrector\n")
+        print("| L/dx | particles (fluid+wall) | steps | wall (s) | status | l2_rel | observed order |")
+        print("|---|---|---|---|---|---|---|")
+        prev = None
+        for n, s in rows:
+            e = s["errors"][-1]["l2_rel"] if s.get("errors") else float("nan")
+            order = f"{math.log(prev[1] / e) / math.log(n / prev[0]):.2f}" if prev and e > 0 else "—"
+            print(f'| {n} | {s["particles"]["fluid"]}+{s["particles"]["wall"]} | {s["steps"]} | {s["wall_seconds"]:.1f} | {s["status"]} | {e:.3e} | {order} |')
+            prev = (n, e)
+
+
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("study", nargs="?", default="all", choices=["resolution", "timestep", "walls", "all"])
+    p.add_argument("study", nargs="?", default="all", choices=["resolution", "timestep", "walls", "reynolds", "all"])
     p.add_argument("--out", default=str(ROOT / "out" / "study"))
     p.add_argument("--case", choices=["couette", "poiseuille"], help="one case only (default both)")
     p.add_argument("--to-steady", action="store_true", help="time-step and wall studies end at L^2/nu, not 1.5 L^2/nu")
+    p.add_argument("--re", type=float, nargs="+", default=[0.01, 50.0], help="Reynolds numbers of the reynolds study")
+    p.add_argument("--n", type=int, nargs="+", default=[20, 30, 40, 50, 60, 80], help="L/dx of the reynolds study")
     a = p.parse_args()
     short = ["time.t_end=50.0", "reference.times=[2.5, 5.0, 15.0, 50.0]", "averaging.t_start=50.0"] if a.to_steady else []
     out = Path(a.out)
     for case in [a.case] if a.case else ["couette", "poiseuille"]:
+        if a.study == "reynolds":
+            reynolds(case, out, a.re, a.n)
         if a.study in ("resolution", "all"):
             rows = []
             for n in [20, 30, 40, 50, 60]:

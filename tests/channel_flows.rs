@@ -105,3 +105,21 @@ fn three_dimensional_poiseuille_matches_the_2d_run() {
         );
     }
 }
+
+#[test]
+fn poiseuille_at_re_001_follows_the_series_at_l20() {
+    // Re = U₀L/ν = 0.01 (ν = 0.01, F = 8νU₀, U₀ = 10⁻⁴), L/20, to L²/ν, where the particles stay
+    // on their lattice: 2.1e-6 (Morris's linear no-slip continuation: 3.0e-3)
+    let o = [
+        ("particles.spacing", "0.05"),
+        ("fluid.viscosity", "0.01"),
+        ("forces.body", "[8.0e-6, 0.0]"),
+        ("fluid.max_speed", "1.0e-4"),
+        ("time.t_end", "100.0"),
+        ("reference.times", "[100.0]"),
+        ("averaging.t_start", "100.0"),
+    ];
+    let errs = errors("poiseuille.toml", &o);
+    assert_eq!(errs.len(), 1);
+    assert!(errs[0].1 < 2e-5, "l2_rel {:.3e} at t = L²/ν", errs[0].1);
+}

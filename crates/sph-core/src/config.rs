@@ -262,8 +262,11 @@ pub enum Walls {
         /// Number of layers (default: enough to fill the kernel support).
         #[serde(default)]
         layers: Option<usize>,
-        /// Velocity the viscous term sees at wall particles: "morris" (extrapolated through the
-        /// wall, Morris et al. 1997; default) or "wall" (the wall's own velocity).
+        /// Velocity the viscous term sees at wall particles: "quadratic" (each fluid particle's
+        /// quadratic fit of its neighbours' velocity continued through the wall, with the
+        /// viscous sum normalised by its lattice moment; default, see
+        /// [`crate::physics::quadratic_wall`]), "morris" (extrapolated linearly through the
+        /// wall, Morris et al. 1997) or "wall" (the wall's own velocity).
         #[serde(default)]
         no_slip: NoSlipModel,
         /// Upper bound of Morris's extrapolation factor β (default 6: exact on the initial lattice).
@@ -335,6 +338,7 @@ pub enum WallPressure {
 #[serde(rename_all = "snake_case")]
 pub enum NoSlipModel {
     #[default]
+    Quadratic,
     Morris,
     Wall,
 }

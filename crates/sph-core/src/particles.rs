@@ -34,6 +34,9 @@ pub struct Particles<const D: usize> {
     /// For mirror particles: the fluid particle they mirror; for the others: their own index
     /// at creation, which stays with the particle when the arrays are reordered.
     pub id: Vec<u32>,
+    /// For fluid particles, with the quadratic no-slip model: what the viscous term needs of
+    /// each, set before each evaluation of the rates (not part of the state).
+    pub wall_fit: Vec<crate::physics::quadratic_wall::WallFit<D>>,
 }
 
 impl<const D: usize> Particles<D> {

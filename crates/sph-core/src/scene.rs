@@ -16,6 +16,7 @@ use crate::particles::{Kind, NO_PLANE, Particles, Vector};
 use crate::physics::diffusion::{DensityDiffusion, MolteniColagrossi, NoDiffusion};
 use crate::physics::eos::Tait;
 use crate::physics::eta2;
+use crate::physics::quadratic_wall::{QuadraticFit, QuadraticNoSlip};
 use crate::physics::rates::{PairRates, Rates};
 use crate::physics::viscosity::{Artificial, Inviscid, Laminar, MorrisViscosity, Viscosity};
 use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, MirrorNoSlip, Mirrors, Morris, WallVelocity};
@@ -31,6 +32,7 @@ fn vector<const D: usize>(v: &Option<Vec<f64>>) -> Option<Vector<D>> {
 enum NoSlipKind<const D: usize> {
     WallVelocity,
     Morris(Morris<D>),
+    Quadratic(QuadraticNoSlip<D>),
     Mirror(MirrorNoSlip<D>),
 }
 
@@ -50,6 +52,13 @@ fn with_no_slip<const D: usize, V: Viscosity<D> + 'static, F: DensityDiffusion<D
             eta2,
         }),
         NoSlipKind::Morris(no_slip) => Box::new(PairRates {
+            kernel,
+            viscosity,
+            diffusion,
+            no_slip,
+            eta2,
+        }),
+        NoSlipKind::Quadratic(no_slip) => Box::new(PairRates {
             kernel,
             viscosity,
             diffusion,
@@ -159,7 +168,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     let n_fluid = particles.len();
     let (mut mirrors, mut lennard_jones, mut no_slip) = (None, None, NoSlipKind::WallVelocity);
     let mut wall_suction = false;
-    let (mut extrapolated, mut backstop) = (None, None);
+    let (mut extrapolated, mut backstop, mut quadratic_fit) = (None, None, None);
     let mut margin = radius;
     let walls = match &case.walls {
         Walls::FixedParticles {
@@ -193,13 +202,26 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
                 particles.push(Kind::Wall, x, layout.planes[k].velocity, start_density(&x), mass, k as u32);
             }
             passes.push("fixed_wall_particles".into());
-            if *model == NoSlipModel::Morris {
-                no_slip = NoSlipKind::Morris(Morris {
-                    planes: layout.planes.clone(),
-                    beta_max: *beta_max,
-                    min_distance: 0.5 * dx,
-                });
-                passes.push("morris_no_slip".into());
+            let morris = Morris {
+                planes: layout.planes.clone(),
+                beta_max: *beta_max,
+                min_distance: 0.5 * dx,
+            };
+            match model {
+                NoSlipModel::Quadratic => {
+                    no_slip = NoSlipKind::Quadratic(QuadraticNoSlip { morris });
+                    quadratic_fit = Some(QuadraticFit {
+                        kernel,
+                        eta2: eta2(kernel.h()),
+                        planes: layout.planes.clone(),
+                    });
+                    passes.push("quadratic_no_slip".into());
+                }
+                NoSlipModel::Morris => {
+                    no_slip = NoSlipKind::Morris(morris);
+                    passes.push("morris_no_slip".into());
+                }
+                NoSlipModel::Wall => {}
             }
             "fixed_particles"
         }
@@ -370,6 +392,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         eos,
         wall_suction,
         extrapolated,
+        quadratic_fit,
         h,
         spacing: dx,
         nu,

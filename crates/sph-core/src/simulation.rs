@@ -22,6 +22,7 @@ use crate::monitors::{Monitors, Peaks, hint};
 use crate::neighbours::{NeighbourList, Neighbours};
 use crate::particles::{Kind, Particles, Vector};
 use crate::physics::eos::Tait;
+use crate::physics::quadratic_wall::QuadraticFit;
 use crate::physics::rates::Rates;
 use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, Mirrors, Plane};
 use crate::report::{Counts, Crossing, ErrorRecord, MAX_CROSSINGS, Profile, ProfileRow, StepStats, Summary};
@@ -51,6 +52,8 @@ pub struct Parts<const D: usize> {
     pub wall_suction: bool,
     /// Wall pressure from the fluid (Adami et al. 2012) instead of from continuity.
     pub extrapolated: Option<ExtrapolatedPressure<D, Quartic<D>>>,
+    /// The fluid's quadratic wall fits and lattice moments for the viscous term.
+    pub quadratic_fit: Option<QuadraticFit<D, Quartic<D>>>,
     pub h: f64,
     pub spacing: f64,
     pub nu: f64,
@@ -579,6 +582,9 @@ impl<const D: usize> Simulation<D> {
         };
         if let Some(e) = &self.s.extrapolated {
             e.apply(p, &self.s.grid, nf, nr, &eos, floor);
+        }
+        if let Some(q) = &self.s.quadratic_fit {
+            q.apply(p, neighbours, nf);
         }
         self.interactions += self.s.rates.compute(p, neighbours, self.s.n_fluid, &mut self.drho, &mut self.acc);
         if let Some(lj) = &self.s.lennard_jones {

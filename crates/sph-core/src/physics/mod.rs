@@ -2,6 +2,7 @@
 
 pub mod diffusion;
 pub mod eos;
+pub mod quadratic_wall;
 pub mod rates;
 pub mod viscosity;
 pub mod walls;

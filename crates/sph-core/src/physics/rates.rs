@@ -265,7 +265,8 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
                             let side_b = f.side(b);
                             let pair = self.pair(r_ab, r2, va - f.vel[b], side_a, side_b);
                             if b < n_fluid {
-                                let (c, d, k) = self.terms(&pair, &pair.v_ab, f.p_rho2[a] + f.p_rho2[b]);
+                                let v_visc = self.no_slip.between_fluid(a, b, f.particles, &pair);
+                                let (c, d, k) = self.terms(&pair, &v_visc, f.p_rho2[a] + f.p_rho2[b]);
                                 sum_rho += side_b.m * (c + side_b.inv_rho * d);
                                 sum_acc += k * side_b.m;
                                 dr[b - lo] += side_a.m * (c - side_a.inv_rho * d);

@@ -37,6 +37,12 @@ impl<const D: usize> Plane<D> {
 /// The relative velocity the viscous term sees between fluid particle a and neighbour b.
 pub trait NoSlip<const D: usize>: Send + Sync {
     fn relative_velocity(&self, a: usize, b: usize, particles: &Particles<D>, pair: &Pair<D>) -> Vector<D>;
+
+    /// The same for two fluid particles, where most treatments see vₐ − v_b.
+    #[inline(always)]
+    fn between_fluid(&self, _: usize, _: usize, _: &Particles<D>, pair: &Pair<D>) -> Vector<D> {
+        pair.v_ab
+    }
 }
 
 /// The neighbour's own velocity: vₐ − v_b (for wall particles, the wall's velocity).

@@ -1,0 +1,304 @@
+//! A viscous term exact for quadratic velocity fields, beside fixed wall particles too.
+//!
+//! Two errors of the Morris term (with Morris et al.'s 1997 no-slip extrapolation) make it
+//! miss a Poiseuille profile by 0.2 % of its peak at any resolution where the particles stay on
+//! their lattice (low Reynolds number):
+//!
+//! - on a particle arrangement, the Laplacian Σ_b V_b 2 F'_ab (uₐ − u_b), F' = F r²/(r² + η²)
+//!   (F = (1/r) dW/dr), is M:∇∇u with the moment M = −Σ_b V_b F'_ab r_ab r_abᵀ, which is the
+//!   identity only in the continuum (1.0024 I on a square lattice with h = 1.2 Δx, anisotropic
+//!   once the rows slide). Each pair's weight is therefore multiplied by 1 + r̂ᵀ B r̂, with the
+//!   symmetric B of each particle solving −Σ_b V_b F'_ab (1 + r̂ᵀ B r̂) r_ab r_abᵀ = I, and
+//!   (Bₐ + B_b)/2 between two fluid particles (Bₐ beside a wall particle). B is scaled back to
+//!   |B| ≤ 0.1 (Frobenius norm), so that a free surface's truncated sum is left alone;
+//! - Morris's wall velocity u_b = u_w − (d_b/dₐ)(uₐ − u_w) continues the profile linearly, so a
+//!   profile's curvature ∂²u/∂n² is lost at the wall particles: the fluid beside a wall runs
+//!   1 % fast at L/50. Here each fluid particle a within the kernel radius of a wall fits
+//!   u − u_w = α s + γ s² (s the distance from the wall) to its fluid neighbours and itself by
+//!   kernel-weighted least squares and gives a wall particle at depth d_b behind the wall
+//!   u_b = u_w − α d_b + γ d_b². Where the fit is ill-posed (its normal matrix's determinant
+//!   below 10⁻³ of its diagonal's product), Morris's continuation is used.
+
+use nalgebra::{SMatrix, SVector};
+use rayon::prelude::*;
+
+use super::Pair;
+use super::walls::{Morris, NoSlip, Plane};
+use crate::kernel::Kernel;
+use crate::neighbours::Neighbours;
+use crate::particles::{Kind, NO_PLANE, Particles, Vector};
+
+/// The largest Frobenius norm of a correction B.
+const MAX_CORRECTION: f64 = 0.1;
+
+/// Unknowns of B in up to three dimensions (its upper triangle), and the index pairs they hold.
+const K: usize = 6;
+const ENTRIES: [(usize, usize); K] = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)];
+
+/// What the viscous term needs of a fluid particle, set before each evaluation of the rates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallFit<const D: usize> {
+    /// B of the pair weights 1 + r̂ᵀ B r̂.
+    pub correction: SMatrix<f64, D, D>,
+    /// The plane of the fit, `NO_PLANE` where there is none.
+    pub plane: u32,
+    /// α and γ of u − u_w = α s + γ s².
+    pub slope: Vector<D>,
+    pub curvature: Vector<D>,
+}
+
+/// The pass that sets every fluid particle's [`WallFit`] (in `Particles::wall_fit`).
+#[derive(Clone, Debug)]
+pub struct QuadraticFit<const D: usize, Kn> {
+    pub kernel: Kn,
+    /// η² of the pair terms.
+    pub eta2: f64,
+    pub planes: Vec<Plane<D>>,
+}
+
+impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
+    pub fn apply(&self, particles: &mut Particles<D>, neighbours: Neighbours<'_, D>, n_fluid: usize) {
+        let radius = self.kernel.radius();
+        let (r_max2, eta2) = (radius * radius, self.eta2);
+        let n = D * (D + 1) / 2;
+        let p = &*particles;
+        let fits: Vec<WallFit<D>> = (0..n_fluid)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|a| {
+                let x = p.pos[a];
+                // the nearest plane within reach of the kernel
+                let near = self
+                    .planes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, w)| (k, w.distance(&x)))
+                    .filter(|&(_, d)| d > 0.0 && d < radius)
+                    .min_by(|l, r| l.1.total_cmp(&r.1));
+                // the moment M and the map B ↦ −Σ V F' (r̂ᵀ B r̂) r rᵀ on the entries of B
+                let (mut moment, mut map) = (SVector::<f64, K>::zeros(), SMatrix::<f64, K, K>::zeros());
+                // Σ w s², Σ w s³, Σ w s⁴ and Σ w s u, Σ w s² u, a itself included
+                let (mut m2, mut m3, mut m4) = (0.0, 0.0, 0.0);
+                let (mut r1, mut r2) = (Vector::<D>::zeros(), Vector::<D>::zeros());
+                let mut add = |s: f64, u: Vector<D>, w: f64| {
+                    let s2 = s * s;
+                    m2 += w * s2;
+                    m3 += w * s2 * s;
+                    m4 += w * s2 * s2;
+                    r1 += u * (w * s);
+                    r2 += u * (w * s2);
+                };
+                if let Some((k, d_a)) = near {
+                    add(d_a, p.vel[a] - self.planes[k].velocity, self.kernel.w(0.0));
+                }
+                neighbours.for_each(a, &p.pos, |b, r_ab, rr| {
+                    if rr >= r_max2 {
+                        return;
+                    }
+                    let r = rr.sqrt();
+                    let weight = -p.mass[b] / p.rho[b] * self.kernel.grad_factor(r) * rr / (rr + eta2);
+                    for (i, &(k, l)) in ENTRIES[..n].iter().enumerate() {
+                        let rkl = weight * r_ab[k] * r_ab[l];
+                        moment[i] += rkl;
+                        for (j, &(m, q)) in ENTRIES[..n].iter().enumerate() {
+                            let twice = if m == q { 1.0 } else { 2.0 };
+                            map[(i, j)] += rkl * twice * r_ab[m] * r_ab[q] / rr;
+                        }
+                    }
+                    if let (Some((k, d_a)), Kind::Fluid) = (near, p.kind[b]) {
+                        let w = &self.planes[k];
+                        add(d_a - r_ab.dot(&w.normal), p.vel[b] - w.velocity, self.kernel.w(r));
+                    }
+                });
+                let det = m2 * m4 - m3 * m3;
+                let (plane, slope, curvature) = match near {
+                    Some((k, _)) if det > 1e-3 * m2 * m4 => (k as u32, (r1 * m4 - r2 * m3) / det, (r2 * m2 - r1 * m3) / det),
+                    _ => (NO_PLANE, Vector::zeros(), Vector::zeros()),
+                };
+                WallFit {
+                    correction: self.correction(moment, map, n),
+                    plane,
+                    slope,
+                    curvature,
+                }
+            })
+            .collect();
+        particles.wall_fit = fits;
+    }
+
+    /// B from M and the map: map · B = I − M, B scaled to norm ≤ [`MAX_CORRECTION`]; zero where
+    /// the map is singular.
+    fn correction(&self, moment: SVector<f64, K>, mut map: SMatrix<f64, K, K>, n: usize) -> SMatrix<f64, D, D> {
+        let mut rhs = -moment;
+        for (i, &(k, l)) in ENTRIES[..n].iter().enumerate() {
+            if k == l {
+                rhs[i] += 1.0;
+            }
+        }
+        for i in n..K {
+            map[(i, i)] = 1.0;
+        }
+        let mut b = SMatrix::<f64, D, D>::zeros();
+        if let Some(x) = map.lu().solve(&rhs) {
+            for (i, &(k, l)) in ENTRIES[..n].iter().enumerate() {
+                b[(k, l)] = x[i];
+                b[(l, k)] = x[i];
+            }
+        }
+        let norm = b.norm();
+        if !norm.is_finite() {
+            return SMatrix::zeros();
+        }
+        if norm > MAX_CORRECTION {
+            b *= MAX_CORRECTION / norm;
+        }
+        b
+    }
+}
+
+/// The pair weight 1 + r̂ᵀ B r̂.
+#[inline(always)]
+fn weight<const D: usize>(b: &SMatrix<f64, D, D>, pair: &Pair<D>) -> f64 {
+    1.0 + pair.r_ab.dot(&(b * pair.r_ab)) / pair.r2
+}
+
+/// The viscous velocity difference of [`QuadraticFit`]: (vₐ − v_b)(1 + r̂ᵀ(Bₐ + B_b)r̂/2)
+/// between fluid particles, (vₐ − u_b)(1 + r̂ᵀBₐr̂) with a wall particle b, u_b from a's fit on
+/// b's plane, else from Morris's continuation.
+#[derive(Clone, Debug)]
+pub struct QuadraticNoSlip<const D: usize> {
+    pub morris: Morris<D>,
+}
+
+impl<const D: usize> NoSlip<D> for QuadraticNoSlip<D> {
+    #[inline(always)]
+    fn relative_velocity(&self, a: usize, b: usize, particles: &Particles<D>, pair: &Pair<D>) -> Vector<D> {
+        let fit = &particles.wall_fit[a];
+        let plane = particles.plane[b];
+        if plane == NO_PLANE {
+            return self.between_fluid(a, b, particles, pair);
+        }
+        let w = weight(&fit.correction, pair);
+        if plane != fit.plane {
+            return self.morris.relative_velocity(a, b, particles, pair) * w;
+        }
+        let wall = &self.morris.planes[plane as usize];
+        let d_b = -wall.distance(&particles.pos[b]);
+        let u_b = wall.velocity + fit.curvature * (d_b * d_b) - fit.slope * d_b;
+        (particles.vel[a] - u_b) * w
+    }
+
+    #[inline(always)]
+    fn between_fluid(&self, a: usize, b: usize, particles: &Particles<D>, pair: &Pair<D>) -> Vector<D> {
+        let c = (particles.wall_fit[a].correction + particles.wall_fit[b].correction) * 0.5;
+        pair.v_ab * weight(&c, pair)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::Domain;
+    use crate::grid::Grid;
+    use crate::kernel::Quartic;
+    use crate::physics::eta2;
+    use crate::physics::viscosity::{MorrisViscosity, Viscosity};
+
+    /// Fluid on a lattice of spacing 0.1 above a floor at y = 0 moving at u = 2 (rows sheared by
+    /// `shear` spacings per row), three wall layers below it, velocity `u(y)` along x.
+    fn scene(shear: f64, u: impl Fn(f64) -> f64) -> (Particles<2>, usize, QuadraticFit<2, Quartic<2>>, Grid<2>) {
+        let (dx, kernel) = (0.1, Quartic::<2>::new(0.12));
+        let floor = Plane {
+            point: Vector::<2>::zeros(),
+            normal: Vector::<2>::new(0.0, 1.0),
+            velocity: Vector::<2>::new(2.0, 0.0),
+        };
+        let mut p = Particles::<2>::default();
+        for j in 0..8 {
+            for i in 0..12 {
+                let x = Vector::<2>::new((i as f64 + shear * j as f64).rem_euclid(12.0) * dx, (j as f64 + 0.5) * dx);
+                p.push(Kind::Fluid, x, Vector::<2>::new(u(x[1]), 0.0), 1000.0, 10.0, NO_PLANE);
+            }
+        }
+        let n_fluid = p.len();
+        for j in 0..3 {
+            for i in 0..12 {
+                let x = Vector::<2>::new(i as f64 * dx, -(j as f64 + 0.5) * dx);
+                p.push(Kind::Wall, x, floor.velocity, 1000.0, 10.0, 0);
+            }
+        }
+        let domain = Domain {
+            lo: Vector::<2>::new(0.0, -0.3),
+            hi: Vector::<2>::new(1.2, 0.8),
+            periodic: [true, false],
+        };
+        let mut grid = Grid::new(domain, kernel.radius(), kernel.radius());
+        grid.build(&p.pos);
+        let fit = QuadraticFit {
+            kernel,
+            eta2: eta2(kernel.h()),
+            planes: vec![floor],
+        };
+        (p, n_fluid, fit, grid)
+    }
+
+    #[test]
+    fn the_fit_recovers_a_quadratic_profile_beside_the_wall() {
+        let (mut p, n_fluid, fit, grid) = scene(0.0, |y| 2.0 + 3.0 * y - 5.0 * y * y);
+        fit.apply(&mut p, Neighbours::Cells(&grid), n_fluid);
+        // rows at 0.05, 0.15, 0.25 lie within the kernel radius 0.3 of the floor
+        for (a, f) in p.wall_fit.iter().enumerate() {
+            if p.pos[a][1] < 0.3 {
+                assert_eq!(f.plane, 0);
+                assert!((f.slope[0] - 3.0).abs() < 1e-9 && (f.curvature[0] + 5.0).abs() < 1e-9, "{f:?}");
+            } else {
+                assert_eq!(f.plane, NO_PLANE);
+            }
+        }
+    }
+
+    #[test]
+    fn the_corrected_viscous_sum_is_exact_for_a_quadratic_profile() {
+        // u = 2 + 3y − 5y², ν ∂²u/∂y² = −10ν, at every fluid particle, on a square and a
+        // sheared lattice; Morris's linear continuation misses it by 28 % beside the wall
+        let u = |y: f64| 2.0 + 3.0 * y - 5.0 * y * y;
+        let nu = 0.3;
+        for shear in [0.0, 0.3] {
+            let (mut p, n_fluid, fit, grid) = scene(shear, u);
+            fit.apply(&mut p, Neighbours::Cells(&grid), n_fluid);
+            let no_slip = QuadraticNoSlip {
+                morris: Morris {
+                    planes: fit.planes.clone(),
+                    beta_max: 6.0,
+                    min_distance: 0.05,
+                },
+            };
+            let term = MorrisViscosity::new(nu);
+            // rows far enough from the open top to have a full support
+            for a in (0..n_fluid).filter(|&a| p.pos[a][1] < 0.45) {
+                let (mut exact, mut morris) = (Vector::<2>::zeros(), Vector::<2>::zeros());
+                Neighbours::Cells(&grid).for_each(a, &p.pos, |b, r_ab, r2| {
+                    let side = |i: usize| crate::physics::Side::new(p.rho[i], p.mass[i]);
+                    let k = fit.kernel.grad_factor(r2.sqrt());
+                    let pair = Pair::new(r_ab, r2, k, fit.eta2, p.vel[a] - p.vel[b], side(a), side(b));
+                    exact += term.accel(&pair, &no_slip.relative_velocity(a, b, &p, &pair)) * p.mass[b];
+                    morris += term.accel(&pair, &no_slip.morris.relative_velocity(a, b, &p, &pair)) * p.mass[b];
+                });
+                let (ratio, linear) = (exact[0] / (-10.0 * nu), morris[0] / (-10.0 * nu));
+                let y = p.pos[a][1];
+                if shear == 0.0 {
+                    assert!((ratio - 1.0).abs() < 1e-9, "y {y}: {ratio}");
+                } else if y > 0.3 {
+                    // beyond the wall's reach the sheared rows are point-symmetric about a
+                    assert!((ratio - 1.0).abs() < 1e-5, "shear {shear}, y {y}: {ratio}");
+                } else {
+                    // rows sliding over the wall leave a first moment: not exact, but close
+                    assert!((ratio - 1.0).abs() < 0.01, "shear {shear}, y {y}: {ratio}");
+                }
+                if y < 0.1 {
+                    assert!((linear - 1.0).abs() > 0.2, "Morris at y {y}: {linear}");
+                }
+            }
+        }
+    }
+}
