@@ -233,8 +233,11 @@ pub enum Walls {
         /// Number of layers (default: enough to fill the kernel support).
         #[serde(default)]
         layers: Option<usize>,
-        /// Velocity the viscous term sees at wall particles: "morris" (extrapolated through the
-        /// wall, Morris et al. 1997; default) or "wall" (the wall's own velocity).
+        /// Velocity the viscous term sees at wall particles: "morris" (extrapolated linearly
+        /// through the wall, Morris et al. 1997; default), "quadratic" (each fluid particle's
+        /// quadratic fit of its neighbours' velocity continued through the wall, with the
+        /// viscous sum normalised by its lattice moment, see [`crate::physics::quadratic_wall`];
+        /// containers' flat faces only) or "wall" (the wall's own velocity).
         #[serde(default)]
         no_slip: NoSlipModel,
         /// Upper bound of Morris's extrapolation factor β (default 6: exact on the initial lattice).
@@ -383,6 +386,7 @@ pub enum WallPressure {
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum NoSlipModel {
+    Quadratic,
     #[default]
     Morris,
     Wall,

@@ -31,6 +31,7 @@ use crate::particles::{Kind, NO_PLANE, Particles, Vector};
 use crate::physics::diffusion::MolteniColagrossi;
 use crate::physics::eos::Tait;
 use crate::physics::viscosity::{Artificial, Laminar, MorrisViscosity};
+use crate::physics::quadratic_wall::{QuadraticFit, QuadraticNoSlip};
 use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, MirrorNoSlip, Mirrors, Morris, Plane, SlidingWalls};
 use crate::reference::{ChannelReference, channel_reference, column_probe};
 use crate::simulation::{Parts, Simulation, TimeStep};
@@ -340,7 +341,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     }
     let (mut mirrors, mut lennard_jones, mut no_slip) = (None, None, NoSlipKind::WallVelocity);
     let mut wall_suction = false;
-    let (mut extrapolated, mut backstop) = (None, None);
+    let (mut extrapolated, mut backstop, mut quadratic_fit) = (None, None, None);
     let mut margin = radius;
     let face_planes: Vec<Plane<D>> = boundaries.iter().flat_map(|b| b.planes()).collect();
     match walls {
@@ -371,16 +372,37 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
             }
             margin = boundaries.iter().map(|b| b.depth).fold(margin, f64::max);
             passes.push("fixed_wall_particles".into());
-            if *model == NoSlipModel::Morris {
-                no_slip = NoSlipKind::Morris(Morris {
-                    planes: planes.clone(),
-                    beta_max: *beta_max,
-                    min_distance: 0.5 * dx,
-                });
-                passes.push("morris_no_slip".into());
-            } else if boundaries.iter().any(|b| b.motion.is_none() && !b.at_rest()) {
-                no_slip = NoSlipKind::Sliding(SlidingWalls { planes: planes.clone() });
-                passes.push("sliding_walls".into());
+            let morris = Morris {
+                planes: planes.clone(),
+                beta_max: *beta_max,
+                min_distance: 0.5 * dx,
+            };
+            match model {
+                NoSlipModel::Quadratic => {
+                    if let Some(b) = boundaries.iter().find(|b| b.solid()) {
+                        return Err(Error::invalid(
+                            "walls.no_slip",
+                            "\"quadratic\"",
+                            format!("the quadratic fit serves the flat faces of containers; boundary {} is a solid: use \"morris\"", b.name),
+                        ));
+                    }
+                    no_slip = NoSlipKind::Quadratic(QuadraticNoSlip { morris });
+                    quadratic_fit = Some(QuadraticFit {
+                        kernel,
+                        eta2: crate::physics::eta2(kernel.h()),
+                        planes: face_planes.clone(),
+                    });
+                    passes.push("quadratic_no_slip".into());
+                }
+                NoSlipModel::Morris => {
+                    no_slip = NoSlipKind::Morris(morris);
+                    passes.push("morris_no_slip".into());
+                }
+                NoSlipModel::Wall if boundaries.iter().any(|b| b.motion.is_none() && !b.at_rest()) => {
+                    no_slip = NoSlipKind::Sliding(SlidingWalls { planes: planes.clone() });
+                    passes.push("sliding_walls".into());
+                }
+                NoSlipModel::Wall => {}
             }
         }
         Walls::Mirror { free_slip } if !boundaries.is_empty() => {
@@ -519,6 +541,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         eos,
         wall_suction,
         extrapolated,
+        quadratic_fit,
         h,
         spacing: dx,
         nu,

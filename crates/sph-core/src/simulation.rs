@@ -26,6 +26,7 @@ use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, Mirror
 use crate::reference::ChannelReference;
 use crate::report::{Counts, Crossing, ErrorRecord, MAX_CROSSINGS, Profile, ProfileRow, Status, StepStats, Summary};
 use crate::scene::boundaries::{Boundary, Motion};
+use crate::physics::quadratic_wall::QuadraticFit;
 
 /// How dt is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,6 +58,8 @@ pub struct Parts<const D: usize> {
     pub wall_suction: bool,
     /// Wall pressure from the fluid (Adami et al. 2012) instead of from continuity.
     pub extrapolated: Option<ExtrapolatedPressure<D, Quartic<D>>>,
+    /// The fluid's quadratic wall fits and lattice moments for the viscous term.
+    pub quadratic_fit: Option<QuadraticFit<D, Quartic<D>>>,
     pub h: f64,
     pub spacing: f64,
     pub nu: f64,
@@ -707,6 +710,9 @@ impl<const D: usize> Simulation<D> {
         };
         if let Some(e) = &self.s.extrapolated {
             e.apply(p, &self.s.grid, nf, nr, &eos, floor);
+        }
+        if let Some(q) = &self.s.quadratic_fit {
+            q.apply(p, neighbours, nf);
         }
         let e = self
             .s

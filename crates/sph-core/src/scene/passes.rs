@@ -5,6 +5,7 @@
 use crate::kernel::Quartic;
 use crate::physics::diffusion::{DensityDiffusion, MolteniColagrossi, NoDiffusion};
 use crate::physics::eta2;
+use crate::physics::quadratic_wall::QuadraticNoSlip;
 use crate::physics::rates::{PairRates, Rates};
 use crate::physics::viscosity::{Artificial, Inviscid, Laminar, MorrisViscosity, Viscosity};
 use crate::physics::walls::{MirrorNoSlip, Morris, SlidingWalls, WallVelocity};
@@ -14,6 +15,7 @@ pub enum NoSlipKind<const D: usize> {
     WallVelocity,
     Sliding(SlidingWalls<D>),
     Morris(Morris<D>),
+    Quadratic(QuadraticNoSlip<D>),
     Mirror(MirrorNoSlip<D>),
 }
 
@@ -40,6 +42,13 @@ fn with_no_slip<const D: usize, V: Viscosity<D> + 'static, F: DensityDiffusion<D
             eta2,
         }),
         NoSlipKind::Morris(no_slip) => Box::new(PairRates {
+            kernel,
+            viscosity,
+            diffusion,
+            no_slip,
+            eta2,
+        }),
+        NoSlipKind::Quadratic(no_slip) => Box::new(PairRates {
             kernel,
             viscosity,
             diffusion,
