@@ -25,9 +25,9 @@ fn resumes_bit_for_bit(case: &Case, n: u64) {
     let mut first = AnySimulation::new(case, "test").unwrap();
     first.run(f64::INFINITY, Some(n), |_| true);
     assert_eq!(first.steps(), n);
-    let json = first.checkpoint(&text).to_json();
-    let checkpoint = Checkpoint::from_json(&json).unwrap();
-    assert_eq!(checkpoint.to_json(), json, "the JSON reads back to the same checkpoint");
+    let bytes = first.checkpoint(&text).to_bytes();
+    let checkpoint = Checkpoint::from_bytes(&bytes).unwrap();
+    assert_eq!(checkpoint.to_bytes(), bytes, "the file reads back to the same checkpoint");
     let mut resumed = AnySimulation::new(case, "test").unwrap();
     resumed.resume(case, checkpoint).unwrap();
     assert_eq!((resumed.steps(), resumed.time()), (n, first.time()));
@@ -98,9 +98,9 @@ fn an_unstable_run_resumes_as_it_stopped() {
     sim.run(f64::INFINITY, None, |_| true);
     let stopped = summary(&sim);
     assert_eq!(stopped["status"], "unstable");
-    let json = sim.checkpoint(&case_text(&c).unwrap()).to_json();
+    let bytes = sim.checkpoint(&case_text(&c).unwrap()).to_bytes();
     let mut resumed = AnySimulation::new(&c, "test").unwrap();
-    resumed.resume(&c, Checkpoint::from_json(&json).unwrap()).unwrap();
+    resumed.resume(&c, Checkpoint::from_bytes(&bytes).unwrap()).unwrap();
     assert!(resumed.finished());
     assert_eq!(resumed.run(f64::INFINITY, None, |_| true), 0);
     assert_eq!(summary(&resumed), stopped);
@@ -116,8 +116,8 @@ fn a_checkpoint_resumes_its_own_case_only() {
     let mut sim = AnySimulation::new(&other, "test").unwrap();
     let e = sim.resume(&other, checkpoint).expect_err("refused").to_string();
     assert!(e.contains("another case") && e.contains("spacing = 0.05"), "{e}");
-    let e = Checkpoint::from_json("{\"case\": 1}").expect_err("refused").to_string();
-    assert!(e.contains("not a checkpoint"), "{e}");
+    let e = Checkpoint::from_bytes(b"{\"case\": 1}").expect_err("refused").to_string();
+    assert!(e.contains("format version 1 (JSON"), "{e}");
 }
 
 #[test]
@@ -127,14 +127,14 @@ fn a_checkpoint_file_is_replaced_whole() {
     let text = case_text(&c).unwrap();
     let dir = std::env::temp_dir().join(format!("sph-checkpoint-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("checkpoint.json");
+    let path = dir.join("checkpoint.bin");
     sim.checkpoint(&text).write(&path).unwrap();
     sim.run(f64::INFINITY, Some(5), |_| true);
     sim.checkpoint(&text).write(&path).unwrap();
     assert_eq!(Checkpoint::read(&path).unwrap(), sim.checkpoint(&text));
     let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(names, ["checkpoint.json"], "no temporary file is left");
-    let e = Checkpoint::read(&dir.join("none.json")).expect_err("no file").to_string();
-    assert!(e.contains("none.json"), "{e}");
+    assert_eq!(names, ["checkpoint.bin"], "no temporary file is left");
+    let e = Checkpoint::read(&dir.join("none.bin")).expect_err("no file").to_string();
+    assert!(e.contains("none.bin"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

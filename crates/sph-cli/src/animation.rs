@@ -14,8 +14,9 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use plotters::prelude::*;
-use sph_core::{Fields, View};
+use sph_core::{AnySimulation, Fields, View};
 
+use crate::observe::{Flow, Observer};
 use crate::scatter::{Frame, Quantity};
 
 /// Frames over [0, t_end].
@@ -59,7 +60,8 @@ impl Palette {
 
 /// Captures the frames of a run into a GIF.
 pub struct Recorder {
-    encoder: gif::Encoder<BufWriter<File>>,
+    /// Taken when the GIF is closed.
+    encoder: Option<gif::Encoder<BufWriter<File>>>,
     palette: Palette,
     /// The RGB picture of a frame.
     pixels: Vec<u8>,
@@ -71,8 +73,6 @@ pub struct Recorder {
     /// Index of the next frame time.
     next: usize,
     written: usize,
-    /// The first drawing error; capture stops there.
-    error: Option<anyhow::Error>,
 }
 
 impl Recorder {
@@ -86,7 +86,7 @@ impl Recorder {
         let mut encoder = gif::Encoder::new(BufWriter::new(file), w as u16, h as u16, palette.rgb.as_flattened())?;
         encoder.set_repeat(gif::Repeat::Infinite)?;
         Ok(Self {
-            encoder,
+            encoder: Some(encoder),
             palette,
             pixels: vec![0; 3 * (w * h) as usize],
             name: name.into(),
@@ -95,7 +95,6 @@ impl Recorder {
             t_end,
             next: 0,
             written: 0,
-            error: None,
         })
     }
 
@@ -106,19 +105,18 @@ impl Recorder {
 
     /// Captures a frame if `view` is at or past the next frame time (once, however many
     /// frame times the last step passed).
-    pub fn observe(&mut self, view: &dyn View) {
+    fn observe(&mut self, view: &dyn View) -> Result<()> {
         let t = view.time();
-        if self.error.is_some() || self.next >= FRAMES || t < self.target(self.next) {
-            return;
+        if self.next >= FRAMES || t < self.target(self.next) {
+            return Ok(());
         }
         while self.next < FRAMES && self.target(self.next) <= t {
             self.next += 1;
         }
         let title = format!("{}: speed, t = {t:.4} s, step {}", self.name, view.steps());
-        match self.write(&view.fields(), &title) {
-            Ok(()) => self.written += 1,
-            Err(e) => self.error = Some(e),
-        }
+        self.write(&view.fields(), &title).context("particles.gif")?;
+        self.written += 1;
+        Ok(())
     }
 
     /// Draws and appends one frame.
@@ -141,19 +139,24 @@ impl Recorder {
             buffer: indices.into(),
             ..gif::Frame::default()
         };
-        Ok(self.encoder.write_frame(&frame)?)
+        let encoder = self.encoder.as_mut().context("the GIF is closed")?;
+        Ok(encoder.write_frame(&frame)?)
+    }
+}
+
+impl Observer for Recorder {
+    fn step(&mut self, view: &dyn View) -> Result<Flow> {
+        self.observe(view)?;
+        Ok(Flow::Continue)
     }
 
-    /// Closes the GIF; the number of frames written.
-    pub fn finish(self) -> Result<usize> {
-        match self.error {
-            Some(e) => Err(e.context("particles.gif")),
-            None => {
-                let mut out = self.encoder.into_inner()?;
-                std::io::Write::flush(&mut out)?;
-                Ok(self.written)
-            }
+    /// Closes the GIF.
+    fn finish(&mut self, _sim: &AnySimulation) -> Result<()> {
+        if let Some(encoder) = self.encoder.take() {
+            let mut out = encoder.into_inner().context("particles.gif")?;
+            std::io::Write::flush(&mut out).context("particles.gif")?;
         }
+        Ok(())
     }
 }
 
@@ -206,9 +209,11 @@ mod tests {
             r.observe(&At {
                 t: k as f64 * dt,
                 steps: k,
-            });
+            })
+            .unwrap();
         }
-        let written = r.finish().unwrap();
+        let written = r.written;
+        r.encoder.take().unwrap().into_inner().unwrap();
         let mut decoder = gif::DecodeOptions::new().read_info(std::fs::File::open(&path).unwrap()).unwrap();
         let mut frames = 0;
         while decoder.read_next_frame().unwrap().is_some() {

@@ -3,17 +3,12 @@
 mod animation;
 mod chart;
 mod convergence;
-#[cfg(feature = "hdf5")]
-mod h5part;
-mod output;
+mod observe;
 mod plots;
 mod progress;
 mod recording;
 mod scatter;
-mod snapshots;
 mod stability;
-#[cfg(feature = "hdf5")]
-mod xdmf;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -54,7 +49,7 @@ struct RunArgs {
     /// Stop after N steps (N more steps with --resume).
     #[arg(long)]
     max_steps: Option<u64>,
-    /// Resume from a checkpoint of a run of the same case (OUT/checkpoint.json), going on
+    /// Resume from a checkpoint of a run of the same case (OUT/checkpoint.bin), going on
     /// with its outputs.
     #[arg(long, value_name = "CHECKPOINT")]
     resume: Option<PathBuf>,
@@ -117,22 +112,22 @@ fn run(args: RunArgs) -> Result<ExitCode> {
     }
     let quiet = args.quiet;
     let plots_dir = out.join("plots");
-    let mut recorder = match args.plots {
+    let mut signals = observe::Signals::catch()?;
+    let mut progress = progress::Progress::new(quiet, sim.steps());
+    let mut animation = match args.plots {
         true => Some(start_animation(&plots_dir, &case, &sim)?),
         false => None,
     };
-    let mut recording = recording::Recording::start(&out, &args.case, &case, &sim, quiet, args.resume.is_some())?;
-    sim.run(f64::INFINITY, args.max_steps, |s| {
-        if let Some(r) = recorder.as_mut() {
-            r.observe(s);
-        }
-        recording.step(s)
-    });
-    let interrupted = recording.interrupted();
-    recording.finish(&sim)?;
+    let mut recording = recording::Recording::start(&out, &args.case, &case, &sim, args.resume.is_some())?;
+    observe::run(
+        &mut sim,
+        args.max_steps,
+        &mut [&mut signals, &mut progress, &mut animation, &mut recording],
+    )?;
+    let stopped = signals.stopped();
     let mut summary = sim.summary();
-    if interrupted {
-        summary.status = "interrupted".into();
+    if let Some(s) = stopped {
+        summary.status = s.status().into();
     }
     if !quiet {
         for e in &summary.errors {
@@ -142,14 +137,15 @@ fn run(args: RunArgs) -> Result<ExitCode> {
             );
         }
     }
-    output::write_all(&out, &case, &sim, &summary)?;
-    if let Some(r) = recorder {
-        r.finish()?;
+    sph_core::output::write_all(&out, &case, &sim, &summary)?;
+    if args.plots {
         plots::write_all(&plots_dir, &sim, &summary)?;
     }
     if !quiet {
+        let writing = recording.writing().as_secs_f64();
         eprintln!(
-            "{}: {} after {} steps, t = {:.4e} s, {:.2} s wall, {:.3e} particle-steps/s; wrote {}",
+            "{}: {} after {} steps, t = {:.4e} s, {:.2} s wall ({writing:.3} s writing snapshots and checkpoints), \
+             {:.3e} particle-steps/s; wrote {}",
             summary.case,
             summary.status,
             summary.steps,
@@ -163,9 +159,9 @@ fn run(args: RunArgs) -> Result<ExitCode> {
         eprintln!("error: {}: {d}", args.case.display());
         return Ok(ExitCode::from(2));
     }
-    if interrupted {
-        eprintln!("error: {}: interrupted", args.case.display());
-        return Ok(ExitCode::from(recording::INTERRUPTED));
+    if let Some(s) = stopped {
+        eprintln!("error: {}: {}", args.case.display(), s.status());
+        return Ok(ExitCode::from(s.exit_code()));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -16,7 +16,7 @@ use sph_core::{AnySimulation, Summary};
 
 use crate::chart::has_font;
 use crate::load_case;
-use crate::output::write;
+use sph_core::output::write;
 
 #[derive(clap::Args)]
 #[command(after_help = "\
@@ -119,7 +119,7 @@ fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             r.runs
         )?;
     }
-    write(path, &csv)
+    Ok(write(path, &csv)?)
 }
 
 fn write_json(path: &Path, args: &Args, rows: &[Row]) -> Result<()> {
@@ -138,7 +138,7 @@ fn write_json(path: &Path, args: &Args, rows: &[Row]) -> Result<()> {
         "case": args.case.display().to_string(), "steps": args.steps, "tolerance": args.tolerance,
         "max_cfl": args.max_cfl, "rows": rows,
     });
-    write(path, &serde_json::to_string_pretty(&doc)?)
+    Ok(write(path, &serde_json::to_string_pretty(&doc)?)?)
 }
 
 /// The largest stable factor per row as points with the bracket up to the unstable one, and

@@ -253,25 +253,3 @@ fn stability_refuses_a_fixed_step() {
         "{err}"
     );
 }
-
-#[cfg(not(feature = "hdf5"))]
-#[test]
-fn snapshots_are_refused_without_hdf5() {
-    let out = sph()
-        .args([
-            "run",
-            "cases/couette.toml",
-            "--max-steps",
-            "1",
-            "--set",
-            "output.snapshot_interval=1.0",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("cases/couette.toml") && err.contains("output") && err.contains("HDF5"),
-        "{err}"
-    );
-}

@@ -1,10 +1,9 @@
 //! HDF5 snapshots and their XDMF description, written by `sph run` and read back.
-#![cfg(feature = "hdf5")]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use hdf5_metno as hdf5;
+use sph_core::output::hdf5::{Object, Reader, Values};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sph-snapshot-test-{}-{name}", std::process::id()));
@@ -35,24 +34,45 @@ fn summary(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
 
-fn steps(file: &hdf5::File) -> Vec<hdf5::Group> {
-    let n = file.member_names().unwrap().iter().filter(|m| m.starts_with("Step#")).count();
-    (0..n).map(|i| file.group(&format!("Step#{i}")).unwrap()).collect()
+fn open(out: &Path) -> Reader {
+    Reader::open(&out.join("snapshots.h5")).unwrap()
 }
 
-fn scalar<T: hdf5::H5Type>(g: &hdf5::Group, name: &str) -> T {
-    g.attr(name).unwrap().read_scalar().unwrap()
+fn steps(file: &Reader) -> Vec<Object> {
+    let root = file.root().unwrap();
+    let n = root.links.iter().filter(|m| m.0.starts_with("Step#")).count();
+    (0..n).map(|i| file.child(&root, &format!("Step#{i}")).unwrap()).collect()
 }
 
-fn column(g: &hdf5::Group, name: &str) -> Vec<f64> {
-    g.dataset(name).unwrap().read_raw().unwrap()
+/// A scalar attribute, as f64.
+fn scalar(g: &Object, name: &str) -> f64 {
+    g.attribute(name).unwrap().values.to_f64().unwrap()[0]
+}
+
+/// An attribute's values, as f64.
+fn values(g: &Object, name: &str) -> Vec<f64> {
+    g.attribute(name).unwrap().values.to_f64().unwrap()
+}
+
+fn column(file: &Reader, g: &Object, name: &str) -> Vec<f64> {
+    file.values(&file.child(g, name).unwrap()).unwrap().values.to_f64().unwrap()
+}
+
+fn shape(file: &Reader, g: &Object, name: &str) -> Vec<u64> {
+    file.values(&file.child(g, name).unwrap()).unwrap().shape
+}
+
+fn members(g: &Object) -> Vec<String> {
+    let mut names: Vec<String> = g.links.iter().map(|l| l.0.clone()).collect();
+    names.sort();
+    names
 }
 
 #[test]
 fn snapshots_hold_the_fields_at_each_interval_and_the_final_state() {
     let out = tmp("series");
     run(&out, &["output.snapshot_interval=0.1", "averaging.t_start=0.25"]);
-    let file = hdf5::File::open(out.join("snapshots.h5")).unwrap();
+    let file = open(&out);
     let steps = steps(&file);
     assert_eq!(steps.len(), 6, "t = 0, 0.1, …, 0.5");
     let times: Vec<f64> = steps.iter().map(|g| scalar(g, "TimeValue")).collect();
@@ -63,18 +83,19 @@ fn snapshots_hold_the_fields_at_each_interval_and_the_final_state() {
     }
     assert_eq!(*times.last().unwrap(), 0.5);
     let s = summary(&out);
-    assert_eq!(scalar::<u64>(steps.last().unwrap(), "steps"), s["steps"].as_u64().unwrap());
+    assert_eq!(scalar(steps.last().unwrap(), "steps"), s["steps"].as_f64().unwrap());
     let n = 192;
     for g in &steps {
-        let mut names = g.member_names().unwrap();
-        names.sort();
+        let names = members(g);
         assert_eq!(names, ["kind", "mass", "p", "rho", "vx", "vy", "x", "y"]);
         for name in &names {
-            assert_eq!(g.dataset(name).unwrap().shape(), [n], "{name}");
+            assert_eq!(shape(&file, g, name), [n as u64], "{name}");
         }
-        let kind: Vec<u8> = g.dataset("kind").unwrap().read_raw().unwrap();
-        assert_eq!(kind.iter().filter(|&&k| k == 0).count(), 120);
-        assert_eq!(kind.iter().filter(|&&k| k == 1).count(), 72);
+        let kind = file.values(&file.child(g, "kind").unwrap()).unwrap().values;
+        assert!(matches!(kind, Values::U8(_)), "kind is u8");
+        let kind = kind.to_f64().unwrap();
+        assert_eq!(kind.iter().filter(|&&k| k == 0.0).count(), 120);
+        assert_eq!(kind.iter().filter(|&&k| k == 1.0).count(), 72);
     }
     // the final step is the final state of particles.csv, fluid and wall in the same order
     let last = steps.last().unwrap();
@@ -88,27 +109,28 @@ fn snapshots_hold_the_fields_at_each_interval_and_the_final_state() {
         .collect();
     assert_eq!(rows.len(), n);
     for (j, name) in header.iter().enumerate().take(6) {
-        let h5 = column(last, name);
+        let h5 = column(&file, last, name);
         for (row, v) in rows.iter().zip(&h5) {
             assert!((row[j] - v).abs() <= 1e-8 * v.abs().max(1e-3), "{name}: {} vs {v}", row[j]);
         }
     }
     // the case as run is in the file
-    let case: hdf5::types::VarLenUnicode = file.attr("case").unwrap().read_scalar().unwrap();
-    assert!(case.as_str().contains("snapshot_interval = 0.1") && case.as_str().contains("spacing = 0.1"));
+    let root = file.root().unwrap();
+    let Values::Text(case) = &root.attribute("case").unwrap().values else {
+        panic!("the case is a string");
+    };
+    assert!(case.contains("snapshot_interval = 0.1") && case.contains("spacing = 0.1"));
     // the background grid: 12 × 10 cells of 0.1 from the lower corner of the domain
-    let grid = file.group("grid").unwrap();
-    let dims: Vec<u64> = grid.attr("dims").unwrap().read_raw().unwrap();
-    let spacing: Vec<f64> = grid.attr("spacing").unwrap().read_raw().unwrap();
-    let origin: Vec<f64> = grid.attr("origin").unwrap().read_raw().unwrap();
-    assert_eq!(dims, [12, 10]);
+    let grid = file.child(&root, "grid").unwrap();
+    let (dims, spacing, origin) = (values(&grid, "dims"), values(&grid, "spacing"), values(&grid, "origin"));
+    assert_eq!(dims, [12.0, 10.0]);
     assert!(origin.iter().all(|o| o.abs() < 1e-12), "{origin:?}");
     assert!(spacing.iter().all(|&s| (s - 0.1).abs() < 1e-12));
     for group in ["space", "time"] {
-        let g = grid.group(group).unwrap();
-        assert_eq!(g.dataset("vx").unwrap().shape(), [10, 12]);
-        let count = column(&g, "count");
-        let rho = column(&g, "rho");
+        let g = file.child(&grid, group).unwrap();
+        assert_eq!(shape(&file, &g, "vx"), [10, 12]);
+        let count = column(&file, &g, "count");
+        let rho = column(&file, &g, "rho");
         assert!(
             (count.iter().sum::<f64>() - 120.0).abs() < 1e-9,
             "{group}: every fluid particle in a cell"
@@ -117,7 +139,7 @@ fn snapshots_hold_the_fields_at_each_interval_and_the_final_state() {
             assert!(*c == 0.0 || (r / 1000.0 - 1.0).abs() < 0.01, "{group}: rho {r}");
         }
         // the flow goes along +x in the middle of the channel
-        let vx = column(&g, "vx");
+        let vx = column(&file, &g, "vx");
         assert!(vx[5 * 12 + 3] > 0.0);
     }
 }
@@ -125,8 +147,8 @@ fn snapshots_hold_the_fields_at_each_interval_and_the_final_state() {
 /// Parses `out/snapshots.xmf`, checks that each HDF DataItem names a dataset of
 /// `out/snapshots.h5` with the stated dimensions and precision, and calls `check` with the
 /// document and the number of such items.
-fn check_xdmf(out: &Path, check: impl Fn(&roxmltree::Document, &hdf5::File, usize)) {
-    let file = hdf5::File::open(out.join("snapshots.h5")).unwrap();
+fn check_xdmf(out: &Path, check: impl Fn(&roxmltree::Document, &Reader, usize)) {
+    let file = open(out);
     let text = std::fs::read_to_string(out.join("snapshots.xmf")).unwrap();
     let doc = roxmltree::Document::parse(&text).unwrap();
     let mut heavy = 0;
@@ -144,10 +166,17 @@ fn check_xdmf(out: &Path, check: impl Fn(&roxmltree::Document, &hdf5::File, usiz
         heavy += 1;
         let (name, path) = item.text().unwrap().split_once(':').unwrap();
         assert_eq!(name, "snapshots.h5");
-        let ds = file.dataset(path).unwrap_or_else(|e| panic!("{path}: {e}"));
-        assert_eq!(ds.shape(), dims, "{path}");
+        let ds = file
+            .get(path)
+            .and_then(|o| file.values(&o))
+            .unwrap_or_else(|e| panic!("{path}: {e}"));
+        assert_eq!(ds.shape, dims.iter().map(|&d| d as u64).collect::<Vec<_>>(), "{path}");
         let precision: usize = item.attribute("Precision").unwrap().parse().unwrap();
-        assert_eq!(ds.dtype().unwrap().size(), precision, "{path}");
+        let size = match ds.values {
+            Values::U8(_) => 1,
+            _ => 8,
+        };
+        assert_eq!(size, precision, "{path}");
     }
     let collection = doc
         .descendants()
@@ -159,7 +188,7 @@ fn check_xdmf(out: &Path, check: impl Fn(&roxmltree::Document, &hdf5::File, usiz
         assert_eq!(g.attribute("Name"), Some(format!("Step#{k}").as_str()));
         let time = g.children().find(|n| n.has_tag_name("Time")).unwrap();
         let t: f64 = time.attribute("Value").unwrap().parse().unwrap();
-        assert_eq!(t, scalar::<f64>(&file.group(&format!("Step#{k}")).unwrap(), "TimeValue"));
+        assert_eq!(t, scalar(&file.get(&format!("Step#{k}")).unwrap(), "TimeValue"));
     }
     check(&doc, &file, heavy);
 }
@@ -221,7 +250,7 @@ fn a_3d_run_has_z_and_a_3d_mesh() {
         assert_eq!(attribute(doc, "background_grid", "Topology", "TopologyType"), "3DCoRectMesh");
         // 3 m × 1 m × 3 m in cells of 0.25 m, nodes listed z, y, x
         assert_eq!(attribute(doc, "background_grid", "Topology", "Dimensions"), "13 5 13");
-        let z = column(&file.group("Step#5").unwrap(), "z");
+        let z = column(file, &file.get("Step#5").unwrap(), "z");
         assert!(z.iter().all(|z| (0.0..3.0).contains(z)));
     });
 }
@@ -234,7 +263,7 @@ fn snapshots_do_not_change_the_trajectory() {
     assert!(!a.join("snapshots.h5").exists());
     assert_eq!(summary(&a)["state_checksum"], summary(&b)["state_checksum"]);
     assert_eq!(summary(&a)["steps"], summary(&b)["steps"]);
-    let file = hdf5::File::open(b.join("snapshots.h5")).unwrap();
+    let file = open(&b);
     assert_eq!(steps(&file).len(), 51);
 }
 
@@ -246,14 +275,12 @@ fn max_steps_writes_the_final_state_alone_without_an_interval() {
         .output()
         .unwrap();
     assert!(o.status.success());
-    let file = hdf5::File::open(out.join("snapshots.h5")).unwrap();
+    let file = open(&out);
     let steps = steps(&file);
     assert_eq!(steps.len(), 1);
-    assert_eq!(scalar::<u64>(&steps[0], "steps"), 7);
-    let mut names = steps[0].member_names().unwrap();
-    names.sort();
-    assert_eq!(names, ["vx", "vy", "x", "y"]);
-    let t: f64 = scalar(&steps[0], "TimeValue");
+    assert_eq!(scalar(&steps[0], "steps"), 7.0);
+    assert_eq!(members(&steps[0]), ["vx", "vy", "x", "y"]);
+    let t = scalar(&steps[0], "TimeValue");
     assert!((t - summary(&out)["time"].as_f64().unwrap()).abs() < 1e-12, "{t}");
 }
 
@@ -274,31 +301,38 @@ fn an_unstable_run_snapshots_the_last_good_state() {
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     let s = summary(&out);
     assert_eq!(s["status"], "unstable");
-    let file = hdf5::File::open(out.join("snapshots.h5")).unwrap();
+    let file = open(&out);
     // step 12 tripped the density monitor: the state of step 11 (t = 0.55) is kept and written
     let mut steps = steps(&file);
     assert_eq!(steps.len(), 7, "t = 0, 0.1, …, 0.5 and the last good state");
     let last = steps.pop().unwrap();
-    assert_eq!(scalar::<u64>(&last, "steps"), s["steps"].as_u64().unwrap());
-    assert_eq!(scalar::<u64>(&last, "steps"), 11);
-    assert!(column(&last, "rho").iter().all(|r| r.is_finite()));
+    assert_eq!(scalar(&last, "steps"), s["steps"].as_f64().unwrap());
+    assert_eq!(scalar(&last, "steps"), 11.0);
+    assert!(column(&file, &last, "rho").iter().all(|r| r.is_finite()));
 }
 
+/// Ctrl-C (SIGINT), SIGTERM and SIGHUP each stop the run after the step under way.
 #[test]
-fn ctrl_c_stops_the_run_and_writes_the_final_state() {
-    let out = tmp("interrupt");
-    let mut child = sph(&out, &["time.t_end=1e4", "output.snapshot_interval=1e3"]).spawn().unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    assert!(kill.success());
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
-    let s = summary(&out);
-    assert_eq!(s["status"], "interrupted");
-    let file = hdf5::File::open(out.join("snapshots.h5")).unwrap();
-    let steps = steps(&file);
-    assert_eq!(steps.len(), 2, "t = 0 and the state when stopped");
-    assert_eq!(scalar::<u64>(&steps[1], "steps"), s["steps"].as_u64().unwrap());
-    assert!(s["steps"].as_u64().unwrap() > 0);
-    assert!(out.join("snapshots.xmf").exists() && out.join("particles.csv").exists());
+fn a_signal_stops_the_run_and_writes_the_final_state() {
+    for (signal, code, status) in [("INT", 130, "interrupted"), ("TERM", 143, "terminated"), ("HUP", 129, "terminated")] {
+        let out = tmp(&format!("signal-{signal}"));
+        let mut child = sph(&out, &["time.t_end=1e4", "output.snapshot_interval=1e3"]).spawn().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let kill = Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let exit = child.wait().unwrap();
+        assert_eq!(exit.code(), Some(code), "SIG{signal}");
+        let s = summary(&out);
+        assert_eq!(s["status"], status, "SIG{signal}");
+        let file = open(&out);
+        let steps = steps(&file);
+        assert_eq!(steps.len(), 2, "t = 0 and the state when stopped");
+        assert_eq!(scalar(&steps[1], "steps"), s["steps"].as_f64().unwrap());
+        assert!(s["steps"].as_u64().unwrap() > 0);
+        assert!(out.join("snapshots.xmf").exists() && out.join("particles.csv").exists());
+        assert!(out.join("checkpoint.bin").exists());
+    }
 }

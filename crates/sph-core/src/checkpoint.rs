@@ -1,16 +1,17 @@
 //! Checkpoints: everything that evolves in a run, so that a run resumed from one ends in the
 //! same state, bit for bit, as a run that was never stopped.
 //!
-//! The file is JSON written by serde_json with `float_roundtrip`: each finite f64 is written as
-//! the shortest decimal that reads back to the same bits, and is read back exactly, so the file
-//! needs no format of its own and any JSON tool reads it. The values that may be non-finite (the
-//! smallest dt before the first step, the acceleration of a step that went unstable) are written
-//! as the strings `"inf"`, `"-inf"` or `"NaN"`. [`Checkpoint::write`] writes a temporary file
-//! beside the target, syncs it and renames it over the target, so that a crash while writing
-//! leaves the previous checkpoint whole.
+//! The file (`checkpoint.bin`) is the 8 bytes `sph-ckpt`, the format version ([`FORMAT`], a
+//! little-endian u32), then the checkpoint as MessagePack (rmp-serde, structs as maps keyed by
+//! field name): every f64 is stored as its 8 bytes, so it reads back to the same bits, NaN and
+//! infinities included. The fields come from the derived serde implementations, so a field can
+//! be added or renamed without code here; a change that older files cannot be read as raises
+//! [`FORMAT`]. Version 1 was JSON (`checkpoint.json`); it is refused with a message saying so.
+//! [`Checkpoint::write`] writes a temporary file beside the target, syncs it and renames it
+//! over the target, so that a crash while writing leaves the previous checkpoint whole.
 
 use std::fs::File;
-use std::io::{BufReader, BufWriter};
+use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -20,6 +21,11 @@ use crate::dam_break::Sample;
 use crate::monitors::Peaks;
 use crate::report::{ErrorRecord, Profile};
 use crate::{AnySimulation, Case, Error, Result};
+
+/// The first bytes of a checkpoint file.
+const MAGIC: &[u8; 8] = b"sph-ckpt";
+/// The version of the checkpoint format this build writes and reads.
+pub const FORMAT: u32 = 2;
 
 /// The state of a run at the end of a step, and the case it belongs to.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -32,7 +38,6 @@ pub struct Checkpoint {
     /// The fluid and wall particles in their current order (the run reorders them).
     pub(crate) particles: ParticleState,
     pub(crate) interactions: u64,
-    #[serde(with = "any_f64")]
     pub(crate) max_accel: f64,
     pub(crate) errors: Vec<ErrorRecord>,
     pub(crate) profiles: Vec<Profile>,
@@ -40,7 +45,6 @@ pub struct Checkpoint {
     pub(crate) diagnosis: Option<String>,
     pub(crate) tripped: Option<String>,
     pub(crate) wall_seconds: f64,
-    #[serde(with = "any_f64")]
     pub(crate) dt_min: f64,
     pub(crate) dt_max: f64,
     pub(crate) limited_by: String,
@@ -91,14 +95,44 @@ impl Checkpoint {
         &self.case
     }
 
-    /// The checkpoint as JSON.
-    pub fn to_json(&self) -> String {
-        serde_json::to_string(self).expect("a checkpoint has no map keys that JSON cannot hold")
+    /// The checkpoint file's bytes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut b = Vec::new();
+        self.encode(&mut b).expect("writing into memory does not fail");
+        b
     }
 
-    /// Reads a checkpoint from JSON.
-    pub fn from_json(text: &str) -> Result<Self> {
-        serde_json::from_str(text).map_err(|e| Error::Checkpoint(format!("not a checkpoint: {e}")))
+    /// Reads a checkpoint from the bytes of its file.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
+        Self::decode(bytes)
+    }
+
+    fn encode(&self, w: &mut impl Write) -> std::io::Result<()> {
+        w.write_all(MAGIC)?;
+        w.write_all(&FORMAT.to_le_bytes())?;
+        let mut s = rmp_serde::Serializer::new(w).with_struct_map();
+        self.serialize(&mut s).map_err(std::io::Error::other)
+    }
+
+    fn decode(mut r: impl Read) -> Result<Self> {
+        let mut head = [0; 12];
+        let got = read_up_to(&mut r, &mut head).map_err(|e| Error::Checkpoint(format!("cannot read: {e}")))?;
+        if head[..got].first() == Some(&b'{') {
+            return Err(Error::Checkpoint(format!(
+                "a checkpoint of format version 1 (JSON, checkpoint.json, written by an earlier sph); \
+                 this sph reads format version {FORMAT} (checkpoint.bin) only: run the case again"
+            )));
+        }
+        if got < head.len() || &head[..8] != MAGIC {
+            return Err(Error::Checkpoint("not a checkpoint (it does not start with `sph-ckpt`)".into()));
+        }
+        let version = u32::from_le_bytes(head[8..].try_into().expect("4 bytes"));
+        if version != FORMAT {
+            return Err(Error::Checkpoint(format!(
+                "a checkpoint of format version {version}; this sph reads format version {FORMAT} only"
+            )));
+        }
+        rmp_serde::from_read(r).map_err(|e| Error::Checkpoint(format!("not a whole checkpoint: {e}")))
     }
 
     /// Writes the checkpoint to `path` through a temporary file renamed over it.
@@ -110,9 +144,8 @@ impl Checkpoint {
         let mut name = path.file_name().unwrap_or_default().to_os_string();
         name.push(".tmp");
         let tmp = path.with_file_name(name);
-        let file = File::create(&tmp).map_err(io)?;
-        let mut w = BufWriter::new(file);
-        serde_json::to_writer(&mut w, self).map_err(|e| io(e.into()))?;
+        let mut w = BufWriter::with_capacity(1 << 20, File::create(&tmp).map_err(io)?);
+        self.encode(&mut w).map_err(io)?;
         let file = w.into_inner().map_err(|e| io(e.into_error()))?;
         file.sync_all().map_err(io)?;
         std::fs::rename(&tmp, path).map_err(io)
@@ -124,8 +157,20 @@ impl Checkpoint {
             path: path.display().to_string(),
             source,
         })?;
-        serde_json::from_reader(BufReader::new(file)).map_err(|e| Error::Checkpoint(format!("{}: not a checkpoint: {e}", path.display())))
+        Self::decode(BufReader::with_capacity(1 << 20, file)).map_err(|e| Error::Checkpoint(format!("{}: {e}", path.display())))
     }
+}
+
+/// Reads into `buf` until it is full or the input ends; the bytes read.
+fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    Ok(n)
 }
 
 impl AnySimulation {
@@ -158,59 +203,36 @@ impl AnySimulation {
     }
 }
 
-/// An f64 as a JSON number, or as `"inf"`, `"-inf"` or `"NaN"` where it is not finite.
-mod any_f64 {
-    use serde::de::Error as _;
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
-        if x.is_finite() {
-            s.serialize_f64(*x)
-        } else {
-            s.serialize_str(&x.to_string())
-        }
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        #[derive(Deserialize)]
-        #[serde(untagged)]
-        enum Repr {
-            Number(f64),
-            Text(String),
-        }
-        match Repr::deserialize(d)? {
-            Repr::Number(x) => Ok(x),
-            Repr::Text(t) => t.parse().map_err(|_| D::Error::custom(format!("`{t}` is not a number"))),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn every_f64_reads_back_to_its_bits() {
-        #[derive(Serialize, Deserialize)]
-        struct Both(#[serde(with = "any_f64")] f64, Vec<f64>);
-        let finite = [
+        let values = [
             0.1,
             -0.0,
             1.0 / 3.0,
             5e-324,
             f64::MAX,
-            2.2250738585072014e-308,
-            1e23,
-            0.30000000000000004,
+            7.0e-310,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
         ];
-        let odd = [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, -0.0, 7.0e-310];
-        for &x in &finite {
-            for y in odd.iter().chain(&finite) {
-                let json = serde_json::to_string(&Both(*y, vec![x])).unwrap();
-                let back: Both = serde_json::from_str(&json).unwrap();
-                assert_eq!(back.1[0].to_bits(), x.to_bits(), "{json}");
-                assert!(back.0.to_bits() == y.to_bits() || (y.is_nan() && back.0.is_nan()), "{json}");
-            }
-        }
+        let mut b = Vec::new();
+        values.serialize(&mut rmp_serde::Serializer::new(&mut b)).unwrap();
+        let back: Vec<f64> = rmp_serde::from_slice(&b).unwrap();
+        assert_eq!(back.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), values.map(f64::to_bits));
+    }
+
+    #[test]
+    fn other_formats_are_refused_by_name() {
+        let e = Checkpoint::from_bytes(b"{\"case\": \"\"}").unwrap_err().to_string();
+        assert!(e.contains("format version 1 (JSON") && e.contains("run the case again"), "{e}");
+        let e = Checkpoint::from_bytes(b"sph-ckpt\x07\0\0\0").unwrap_err().to_string();
+        assert!(e.contains("format version 7; this sph reads format version 2"), "{e}");
+        let e = Checkpoint::from_bytes(b"\x89HDF").unwrap_err().to_string();
+        assert!(e.contains("not a checkpoint"), "{e}");
     }
 }

@@ -26,7 +26,10 @@ pub enum Error {
     /// The case file cannot be read (the message does not name it).
     #[error("cannot read the case file: {0}")]
     CaseFile(#[source] std::io::Error),
-    /// Reading a file failed.
+    /// A file written or read is not what it should be.
+    #[error("{path}: {message}")]
+    Format { path: String, message: String },
+    /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {
         path: String,

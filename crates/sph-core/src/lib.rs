@@ -44,6 +44,7 @@ pub mod integrate;
 pub mod kernel;
 pub mod monitors;
 pub mod neighbours;
+pub mod output;
 pub mod particles;
 pub mod physics;
 pub mod report;

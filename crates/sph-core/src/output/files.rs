@@ -3,31 +3,34 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::{Context, Result};
-use sph_core::{AnySimulation, Case, Summary};
+use crate::{AnySimulation, Case, Error, Result, Summary};
 
 /// Writes `text` to `path`; the error names the path.
 pub fn write(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
+    std::fs::write(path, text).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })
 }
 
 /// Writes summary.json, `case.toml` (the case as run), `profile_t<time>.csv` at each reference
 /// time, `particles.csv` (final state), with a background grid its time-averaged profile, and
 /// for a dam break `dam_break.csv` (front Z against T, height η against τ).
 pub fn write_all(dir: &Path, case: &Case, sim: &AnySimulation, summary: &Summary) -> Result<()> {
-    write(&dir.join("summary.json"), &serde_json::to_string_pretty(summary)?)?;
-    write(&dir.join("case.toml"), &toml_text(case)?)?;
+    let json = serde_json::to_string_pretty(summary).expect("a summary has no map keys that JSON cannot hold");
+    write(&dir.join("summary.json"), &json)?;
+    write(&dir.join("case.toml"), &crate::checkpoint::case_text(case)?)?;
     for profile in sim.profiles() {
         let mut csv = String::from("y,u_sph,u_exact,particles\n");
         for r in &profile.rows {
-            writeln!(csv, "{:.9e},{:.9e},{:.9e},{}", r.y, r.u_sph, r.u_exact, r.particles)?;
+            let _ = writeln!(csv, "{:.9e},{:.9e},{:.9e},{}", r.y, r.u_sph, r.u_exact, r.particles);
         }
         write(&dir.join(format!("profile_t{}.csv", profile.time)), &csv)?;
     }
     if let Some(rows) = sim.averaged_profile(true) {
         let mut csv = String::from("y,u,rho,p,particles_per_sample\n");
         for r in rows {
-            writeln!(csv, "{:.9e},{:.9e},{:.9e},{:.9e},{}", r.coord, r.u, r.rho, r.p, r.count)?;
+            let _ = writeln!(csv, "{:.9e},{:.9e},{:.9e},{:.9e},{}", r.coord, r.u, r.rho, r.p, r.count);
         }
         write(&dir.join("profile_time_average.csv"), &csv)?;
     }
@@ -35,7 +38,7 @@ pub fn write_all(dir: &Path, case: &Case, sim: &AnySimulation, summary: &Summary
     if !samples.is_empty() {
         let mut csv = String::from("t,T,Z,tau,eta\n");
         for p in samples {
-            writeln!(csv, "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}", p.t, p.big_t, p.z, p.tau, p.eta)?;
+            let _ = writeln!(csv, "{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}", p.t, p.big_t, p.z, p.tau, p.eta);
         }
         write(&dir.join("dam_break.csv"), &csv)?;
     }
@@ -48,20 +51,15 @@ pub fn write_all(dir: &Path, case: &Case, sim: &AnySimulation, summary: &Summary
         .map(|a| a.to_string())
         .chain(axes[..d].iter().map(|a| format!("v{a}")))
         .collect();
-    writeln!(csv, "{},rho,p,kind", names.join(","))?;
+    let _ = writeln!(csv, "{},rho,p,kind", names.join(","));
     for i in 0..f.density.len() {
         for k in 0..d {
-            write!(csv, "{:.9e},", f.positions[i * d + k])?;
+            let _ = write!(csv, "{:.9e},", f.positions[i * d + k]);
         }
         for k in 0..d {
-            write!(csv, "{:.9e},", f.velocities[i * d + k])?;
+            let _ = write!(csv, "{:.9e},", f.velocities[i * d + k]);
         }
-        writeln!(csv, "{:.9e},{:.9e},{}", f.density[i], f.pressure[i], f.kind[i])?;
+        let _ = writeln!(csv, "{:.9e},{:.9e},{}", f.density[i], f.pressure[i], f.kind[i]);
     }
     write(&dir.join("particles.csv"), &csv)
-}
-
-/// The case as run, as TOML.
-pub fn toml_text(case: &Case) -> Result<String> {
-    Ok(sph_core::checkpoint::case_text(case)?)
 }

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use sph_core::GridShape;
+use crate::GridShape;
 
 /// The element type of a dataset.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

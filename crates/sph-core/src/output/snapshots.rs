@@ -1,0 +1,301 @@
+//! The snapshot series `snapshots.h5` in the H5Part layout (one group `Step#N` per snapshot
+//! with attributes `TimeValue` and `steps` and one 1-D dataset per particle field, fluid and
+//! wall particles in creation order), the case as run in the root attribute `case`, the
+//! background grid's final averages in group `grid`, and `snapshots.xmf` beside it.
+//!
+//! Each snapshot is committed to the file as it is written ([`crate::output::hdf5`]), and
+//! `snapshots.xmf` is rewritten (through a temporary file) after it, so that a run killed at
+//! any moment leaves every snapshot before the kill readable.
+
+use std::path::{Path, PathBuf};
+
+use crate::averaging::CellAverage;
+use crate::config::{Output, SnapshotField};
+use crate::output::hdf5::{self, Array, Group, Object, Reader, Values, Writer};
+use crate::output::xdmf::{self, Number};
+use crate::{AnySimulation, Case, Error, Fields, GridShape, Result, View};
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+const VELOCITY: [&str; 3] = ["vx", "vy", "vz"];
+/// The cell datasets of the background grid beside the velocity components.
+const CELL_SCALARS: [&str; 3] = ["rho", "p", "count"];
+
+/// A snapshot series being written.
+pub struct Snapshots {
+    file: Writer,
+    path: PathBuf,
+    interval: Option<f64>,
+    /// The time from which the next snapshot is due.
+    next: f64,
+    fields: Vec<SnapshotField>,
+    /// (time, steps) of each `Step#N` written.
+    written: Vec<(f64, u64)>,
+    /// The datasets of a step, for the XDMF file.
+    datasets: Vec<(&'static str, Number)>,
+    particles: usize,
+    dimension: usize,
+}
+
+impl Snapshots {
+    /// Creates `dir/snapshots.h5` if the case has an `[output]` section, with the case text
+    /// and, if the case sets an interval, the initial state as `Step#0`.
+    pub fn create(dir: &Path, case: &Case, case_text: &str, sim: &AnySimulation) -> Result<Option<Self>> {
+        let Some(output) = &case.output else {
+            return Ok(None);
+        };
+        let path = dir.join("snapshots.h5");
+        let file = Writer::create(&path, &[("case", Array::scalar(Values::Text(case_text.into())))])?;
+        let mut s = Self::series(file, path, output, sim);
+        s.layout(&sim.fields());
+        if s.interval.is_some() {
+            s.write_step(sim.time(), sim.steps(), &sim.fields())?;
+        }
+        Ok(Some(s))
+    }
+
+    /// Goes on with `dir/snapshots.h5` for a run resumed from a checkpoint: the final state of
+    /// the run that stopped (unless it fell on the snapshot interval), the snapshots of later
+    /// steps (of a run that went on past the checkpoint, or was killed after its last
+    /// checkpoint) and the group `grid` are removed, and the series continues the `Step#N`
+    /// numbering, as that of an uninterrupted run. Without the file, a new series starts as
+    /// [`Self::create`] starts one.
+    pub fn resume(dir: &Path, case: &Case, case_text: &str, sim: &AnySimulation) -> Result<Option<Self>> {
+        let Some(output) = &case.output else {
+            return Ok(None);
+        };
+        let path = dir.join("snapshots.h5");
+        if !path.exists() {
+            return Self::create(dir, case, case_text, sim);
+        }
+        let reader = Reader::open(&path)?;
+        let root = reader.root()?;
+        let bad = |message: String| Error::Format {
+            path: path.display().to_string(),
+            message,
+        };
+        if root.attribute("case").map(|a| &a.values) != Some(&Values::Text(case_text.into())) {
+            return Err(bad("the snapshots are not of this case".into()));
+        }
+        let series = step_groups(&path, &reader)?;
+        let mut s = Self::series(Writer::append(&path)?, path.clone(), output, sim);
+        for (name, _, time, at) in series {
+            let due = s.interval.is_some_and(|i| time >= s.next - 1e-9 * i);
+            if at > sim.steps() || !due {
+                s.file.remove(&name);
+            } else {
+                s.written.push((time, at));
+                s.schedule(time);
+            }
+        }
+        s.file.remove("grid");
+        s.file.commit()?;
+        s.layout(&sim.fields());
+        s.write_xmf(None)?;
+        Ok(Some(s))
+    }
+
+    /// An empty series in `file`.
+    fn series(file: Writer, path: PathBuf, output: &Output, sim: &AnySimulation) -> Self {
+        Self {
+            file,
+            path,
+            interval: output.snapshot_interval,
+            next: 0.0,
+            fields: output.fields.clone(),
+            written: Vec::new(),
+            datasets: Vec::new(),
+            particles: 0,
+            dimension: sim.dimension(),
+        }
+    }
+
+    /// The next snapshot is due at the first multiple of the interval after `time`.
+    fn schedule(&mut self, time: f64) {
+        if let Some(interval) = self.interval {
+            self.next = ((time / interval + 1e-9).floor() + 1.0) * interval;
+        }
+    }
+
+    /// Writes a snapshot if one is due after this step; returns whether it wrote one.
+    pub fn observe(&mut self, view: &dyn View) -> Result<bool> {
+        let Some(interval) = self.interval else {
+            return Ok(false);
+        };
+        let t = view.time();
+        let due = t >= self.next - 1e-9 * interval && self.written.last().is_none_or(|w| w.1 != view.steps());
+        if due {
+            self.write_step(t, view.steps(), &view.fields())?;
+        }
+        Ok(due)
+    }
+
+    /// Writes the final state (unless the last snapshot is of it), the background grid's
+    /// averages, and `snapshots.xmf`.
+    pub fn finish(mut self, sim: &AnySimulation) -> Result<()> {
+        if self.written.last().is_none_or(|w| w.1 != sim.steps()) {
+            self.write_step(sim.time(), sim.steps(), &sim.fields())?;
+        }
+        let Some(shape) = sim.averaging_grid() else {
+            return Ok(());
+        };
+        let groups = self.write_grid(sim, &shape)?;
+        self.write_xmf(Some((&shape, &groups)))
+    }
+
+    fn write_step(&mut self, time: f64, steps: u64, f: &Fields) -> Result<()> {
+        let name = format!("Step#{}", self.written.len());
+        let (columns, kind) = self.columns(f);
+        let mut datasets: Vec<_> = columns.into_iter().map(|(n, v)| (n, Array::list(v))).collect();
+        if kind {
+            datasets.push(("kind", Array::list(&f.kind[..])));
+        }
+        let group = Group {
+            attributes: vec![("TimeValue", Array::scalar(vec![time])), ("steps", Array::scalar(vec![steps]))],
+            datasets,
+            groups: Vec::new(),
+        };
+        self.file.add(&name, &group)?;
+        self.file.commit()?;
+        self.written.push((time, steps));
+        self.schedule(time);
+        self.write_xmf(None)
+    }
+
+    /// The f64 datasets of a snapshot of `f`, as `output.fields` asks, and whether it has `kind`.
+    fn columns(&self, f: &Fields) -> (Vec<(&'static str, Vec<f64>)>, bool) {
+        let d = f.dimension;
+        let components = |names: &[&'static str], flat: &[f64]| -> Vec<(&'static str, Vec<f64>)> {
+            (0..d)
+                .map(|k| (names[k], flat.iter().skip(k).step_by(d).copied().collect()))
+                .collect()
+        };
+        let mut columns = components(&AXES, &f.positions);
+        let mut kind = false;
+        for field in &self.fields {
+            match field {
+                SnapshotField::Velocity => columns.extend(components(&VELOCITY, &f.velocities)),
+                SnapshotField::Rho => columns.push(("rho", f.density.clone())),
+                SnapshotField::P => columns.push(("p", f.pressure.clone())),
+                SnapshotField::Mass => columns.push(("mass", f.mass.clone())),
+                SnapshotField::Kind => kind = true,
+            }
+        }
+        (columns, kind)
+    }
+
+    /// Records the datasets a step of `f` has, for the XDMF file.
+    fn layout(&mut self, f: &Fields) {
+        let (columns, kind) = self.columns(f);
+        let f64s = columns.iter().map(|c| (c.0, Number::F64));
+        self.datasets = f64s.chain(kind.then_some(("kind", Number::U8))).collect();
+        self.particles = f.density.len();
+    }
+
+    /// Writes `snapshots.xmf` through a temporary file renamed over it.
+    fn write_xmf(&self, grid: Option<(&GridShape, &[&'static str])>) -> Result<()> {
+        let cell_datasets: Vec<&str> = VELOCITY[..self.dimension].iter().chain(&CELL_SCALARS).copied().collect();
+        let times: Vec<f64> = self.written.iter().map(|w| w.0).collect();
+        let text = xdmf::text(&xdmf::Description {
+            h5: "snapshots.h5",
+            dimension: self.dimension,
+            particles: self.particles,
+            times: &times,
+            datasets: &self.datasets,
+            grid: grid.map(|(shape, groups)| xdmf::Grid {
+                shape,
+                groups,
+                datasets: &cell_datasets,
+            }),
+        });
+        let xmf = self.path.with_extension("xmf");
+        let tmp = self.path.with_extension("xmf.tmp");
+        let io = |source| Error::Io {
+            path: xmf.display().to_string(),
+            source,
+        };
+        std::fs::write(&tmp, text).map_err(io)?;
+        std::fs::rename(&tmp, &xmf).map_err(io)
+    }
+
+    /// Writes the group `grid`; the names of its subgroups.
+    fn write_grid(&mut self, sim: &AnySimulation, shape: &GridShape) -> Result<Vec<&'static str>> {
+        let d = shape.dims.len();
+        let extents: Vec<u64> = shape.dims.iter().rev().map(|&n| n as u64).collect();
+        let mut grid = Group {
+            attributes: vec![
+                ("origin", Array::list(shape.origin.clone())),
+                ("spacing", Array::list(vec![shape.cell_size; d])),
+                ("dims", Array::list(shape.dims.iter().map(|&n| n as u64).collect::<Vec<_>>())),
+            ],
+            ..Group::default()
+        };
+        let mut names = Vec::new();
+        for (group, time_average) in [("space", false), ("time", true)] {
+            let cells = sim.averages(time_average).unwrap_or_default();
+            if cells.is_empty() {
+                continue;
+            }
+            let scalars: [fn(&CellAverage) -> f64; 3] = [|c| c.rho, |c| c.p, |c| c.count];
+            let velocity = (0..d).map(|k| (VELOCITY[k], cells.iter().map(|(_, c)| c.u[k]).collect::<Vec<_>>()));
+            let rest = CELL_SCALARS
+                .iter()
+                .zip(scalars)
+                .map(|(name, value)| (*name, cells.iter().map(|(_, c)| value(c)).collect::<Vec<_>>()));
+            let datasets = velocity
+                .chain(rest)
+                .map(|(name, data)| (name, Array::shaped(extents.clone(), data)))
+                .collect();
+            grid.groups.push((
+                group,
+                Group {
+                    datasets,
+                    ..Group::default()
+                },
+            ));
+            names.push(group);
+        }
+        self.file.add("grid", &grid)?;
+        self.file.commit()?;
+        Ok(names)
+    }
+}
+
+/// The snapshots' files read back: `Step#N` groups in order, as (time, steps, datasets).
+pub type Steps = Vec<(f64, u64, Vec<(String, hdf5::Array<'static>)>)>;
+
+/// Reads every `Step#N` of `path` (for checks and tests).
+pub fn read_steps(path: &Path) -> Result<Steps> {
+    let r = Reader::open(path)?;
+    let mut steps = Vec::new();
+    for (_, g, time, at) in step_groups(path, &r)? {
+        let mut datasets = Vec::new();
+        for (field, _) in &g.links {
+            datasets.push((field.clone(), r.values(&r.child(&g, field)?)?));
+        }
+        steps.push((time, at, datasets));
+    }
+    Ok(steps)
+}
+
+/// The `Step#N` groups of `r` (the file at `path`) in order: name, group, `TimeValue`, `steps`.
+fn step_groups(path: &Path, r: &Reader) -> Result<Vec<(String, Object, f64, u64)>> {
+    let root = r.root()?;
+    let mut groups = Vec::new();
+    for k in 0.. {
+        let name = format!("Step#{k}");
+        if root.member(&name).is_none() {
+            break;
+        }
+        let g = r.child(&root, &name)?;
+        let scalar = |attribute: &str| match g.attribute(attribute).and_then(|a| a.values.to_f64()).as_deref() {
+            Some([x]) => Ok(*x),
+            _ => Err(Error::Format {
+                path: path.display().to_string(),
+                message: format!("{name} has no scalar attribute {attribute}"),
+            }),
+        };
+        let (time, at) = (scalar("TimeValue")?, scalar("steps")? as u64);
+        groups.push((name, g, time, at));
+    }
+    Ok(groups)
+}
