@@ -232,3 +232,12 @@ class Simulation:
         particles, per sample for a time average), each row the mean over its non-empty cells;
         the latest space averages, or with time_average those averaged in time.
         """
+    def record(self, out_dir: Union[str, "os.PathLike[str]"]) -> None:
+        """Starts the snapshot series out_dir/snapshots.h5 of a case with [output].
+
+        The current state is the first snapshot; from then on step and run write one whenever
+        one is due at output.snapshot_interval, and write(out_dir) ends the series.
+        """
+    def write(self, out_dir: Union[str, "os.PathLike[str]"]) -> None:
+        """Writes what `sph run` writes: summary.json, case.toml, profiles, particles.csv,
+        dam_break.csv, and for a case with [output] snapshots.h5 and snapshots.xmf."""

@@ -6,6 +6,7 @@
 mod analytic;
 mod convergence;
 mod errors;
+mod output;
 mod overrides;
 mod simulation;
 

@@ -12,6 +12,7 @@ use sph_core::{AnySimulation, Case};
 
 use crate::analytic::ChannelFlow;
 use crate::errors::{CaseError, case_error, panic_message, with_source};
+use crate::output::{Recording, os_error};
 use crate::overrides::toml_pairs;
 
 /// The solver runs without the GIL for about this long between checks for signals (Ctrl-C).
@@ -27,6 +28,9 @@ const CHUNK: Duration = Duration::from_millis(100);
 #[pyclass(name = "Simulation", module = "sph_py")]
 pub struct Simulation {
     sim: AnySimulation,
+    /// The case it was built from, for the files it writes.
+    case: Case,
+    recording: Option<Recording>,
 }
 
 #[pymethods]
@@ -228,6 +232,25 @@ impl Simulation {
         Ok(Some(d))
     }
 
+    /// Starts the snapshot series `out_dir/snapshots.h5` (and `snapshots.xmf`) of a case with
+    /// [output], the current state as its first snapshot: from then on step and run write a
+    /// snapshot whenever one is due at output.snapshot_interval, and write(out_dir) ends the
+    /// series as `sph run` does (the final state and the background grid's averages). Raises
+    /// ValueError for a case without [output], OSError if the files cannot be written.
+    fn record(&mut self, out_dir: PathBuf) -> PyResult<()> {
+        self.recording = Some(Recording::start(&out_dir, &self.case, &self.sim)?);
+        Ok(())
+    }
+
+    /// Writes into `out_dir` (created if missing) what `sph run` writes there: summary.json,
+    /// case.toml, the profiles, particles.csv (the current state), dam_break.csv for a dam break,
+    /// and for a case with [output] snapshots.h5 and snapshots.xmf: the series that record
+    /// started in `out_dir`, ended with the current state, or else a series of the current state
+    /// alone. Raises OSError if a file cannot be written.
+    fn write(&mut self, out_dir: PathBuf) -> PyResult<()> {
+        crate::output::write(&out_dir, &self.case, &self.sim, self.recording.take())
+    }
+
     fn __repr__(&self) -> String {
         let s = self.sim.summary();
         format!(
@@ -247,12 +270,22 @@ impl Simulation {
             if left == Some(0) {
                 return Ok(taken);
             }
-            let sim = &mut self.sim;
+            let (sim, recording) = (&mut self.sim, &mut self.recording);
+            let mut failure = None;
             let chunk = py.detach(|| {
                 let start = Instant::now();
-                sim.run(until, left, |_| start.elapsed() < CHUNK)
+                sim.run(until, left, |view| {
+                    if let Some(Err(e)) = recording.as_mut().map(|r| r.observe(view)) {
+                        failure = Some(e);
+                        return false;
+                    }
+                    start.elapsed() < CHUNK
+                })
             });
             taken += chunk;
+            if let Some(e) = failure {
+                return Err(os_error(e));
+            }
             if chunk == 0 {
                 return Ok(taken);
             }
@@ -267,6 +300,8 @@ fn build(py: Python<'_>, source: &str, case: &Case, name: &str) -> PyResult<Simu
     match py.detach(|| std::panic::catch_unwind(|| AnySimulation::new(case, name))) {
         Ok(built) => Ok(Simulation {
             sim: built.map_err(|e| case_error(source, e))?,
+            case: case.clone(),
+            recording: None,
         }),
         Err(panic) => Err(CaseError::new_err(with_source(
             source,

@@ -88,3 +88,27 @@ def test_background_grid_averages(run):
             # Poiseuille flow along +x, faster in the middle rows than next to the plates
             u = cells["vx"][:].mean(axis=1)
             assert u[4] > u[0] > 0 and u[5] > u[9] > 0
+
+
+def test_python_writes_what_the_cli_writes(tmp_path):
+    sph_py = pytest.importorskip("sph_py")
+    overrides = {
+        "particles.spacing": 0.1,
+        "time.t_end": 0.5,
+        "reference.times": [0.5],
+        "averaging.t_start": 0.25,
+        "output.snapshot_interval": 0.1,
+    }
+    sim = sph_py.Simulation.from_file(str(ROOT / "cases" / "poiseuille.toml"), overrides)
+    sim.record(tmp_path)
+    sim.run()
+    sim.write(tmp_path)
+    for name in ["summary.json", "case.toml", "profile_t0.5.csv", "particles.csv", "snapshots.h5", "snapshots.xmf"]:
+        assert (tmp_path / name).exists(), name
+    csv = np.genfromtxt(tmp_path / "particles.csv", delimiter=",", names=True)
+    with h5py.File(tmp_path / "snapshots.h5", "r") as f:
+        groups = steps(f)
+        assert len(groups) == 6
+        np.testing.assert_array_equal(groups[-1]["x"][:], sim.positions[:, 0])
+        np.testing.assert_allclose(groups[-1]["rho"][:], csv["rho"], rtol=1e-8)
+        assert "grid" in f
