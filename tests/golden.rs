@@ -33,7 +33,12 @@ fn poiseuille_ends_in_its_recorded_state() {
 #[test]
 fn the_dam_break_ends_in_its_recorded_state() {
     let at = |integrator: &str, cfl: &str| {
-        let o = [("particles.spacing", "0.005715"), ("time.t_end", "0.1"), ("time.integrator", integrator), ("time.cfl", cfl)];
+        let o = [
+            ("particles.spacing", "0.005715"),
+            ("time.t_end", "0.1"),
+            ("time.integrator", integrator),
+            ("time.cfl", cfl),
+        ];
         run(&case("dam_break.toml", &o)).summary().state_checksum
     };
     // recorded with the [geometry] format, and with the case's integrator since

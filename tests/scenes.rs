@@ -241,9 +241,9 @@ fn the_new_cases_give_the_same_bits_on_any_thread_count_and_resumed() {
                 if let Some(k) = split {
                     sim.run(f64::INFINITY, Some(k), |_| true);
                     let text = sph_core::checkpoint::case_text(&c).unwrap();
-                    let json = sim.checkpoint(&text).to_json();
+                    let bytes = sim.checkpoint(&text).to_bytes();
                     sim = AnySimulation::new(&c, "x").unwrap();
-                    sim.resume(&c, sph_core::Checkpoint::from_json(&json).unwrap()).unwrap();
+                    sim.resume(&c, sph_core::Checkpoint::from_bytes(&bytes).unwrap()).unwrap();
                     sim.run(f64::INFINITY, Some(40 - k), |_| true);
                 } else {
                     sim.run(f64::INFINITY, Some(40), |_| true);

@@ -30,8 +30,8 @@ use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, NO_PLANE, Particles, Vector};
 use crate::physics::diffusion::MolteniColagrossi;
 use crate::physics::eos::Tait;
-use crate::physics::viscosity::{Artificial, Laminar, MorrisViscosity};
 use crate::physics::quadratic_wall::{QuadraticFit, QuadraticNoSlip};
+use crate::physics::viscosity::{Artificial, Laminar, MorrisViscosity};
 use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, MirrorNoSlip, Mirrors, Morris, Plane, SlidingWalls};
 use crate::reference::{ChannelReference, channel_reference, column_probe};
 use crate::simulation::{Parts, Simulation, TimeStep};
@@ -383,7 +383,10 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
                         return Err(Error::invalid(
                             "walls.no_slip",
                             "\"quadratic\"",
-                            format!("the quadratic fit serves the flat faces of containers; boundary {} is a solid: use \"morris\"", b.name),
+                            format!(
+                                "the quadratic fit serves the flat faces of containers; boundary {} is a solid: use \"morris\"",
+                                b.name
+                            ),
                         ));
                     }
                     no_slip = NoSlipKind::Quadratic(QuadraticNoSlip { morris });

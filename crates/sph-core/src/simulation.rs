@@ -21,12 +21,12 @@ use crate::monitors::{Monitor, Monitors, Peaks, hint};
 use crate::neighbours::{NeighbourList, Neighbours};
 use crate::particles::{Kind, Particles, Vector, permute};
 use crate::physics::eos::Tait;
+use crate::physics::quadratic_wall::QuadraticFit;
 use crate::physics::rates::{Rates, Scratch};
 use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, Mirrors};
 use crate::reference::ChannelReference;
 use crate::report::{Counts, Crossing, ErrorRecord, MAX_CROSSINGS, Profile, ProfileRow, Status, StepStats, Summary};
 use crate::scene::boundaries::{Boundary, Motion};
-use crate::physics::quadratic_wall::QuadraticFit;
 
 /// How dt is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
