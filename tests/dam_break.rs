@@ -3,6 +3,8 @@
 mod common;
 
 use common::{case, run};
+use sph_core::AnySimulation;
+use sph_core::physics::eos::Tait;
 
 #[test]
 fn front_and_height_follow_martin_and_moyce() {
@@ -48,4 +50,19 @@ fn a_hydrostatic_start_keeps_the_column_still() {
     assert!(still < 0.2 * falling, "hydrostatic {still} m/s, from rest density {falling} m/s");
     // free fall for 1 ms
     assert!((falling - 9.81e-3).abs() < 2e-3, "{falling}");
+}
+
+#[test]
+fn the_first_state_has_the_pressure_of_its_density() {
+    let case = case("dam_break.toml", &[("particles.spacing", "0.0028575")]);
+    let sim = AnySimulation::new(&case, "test").unwrap();
+    let eos = Tait::new(case.fluid.density, sim.summary().sound_speed, case.fluid.gamma);
+    let f = sim.fields();
+    assert!(
+        f.pressure.iter().any(|&p| p > 0.0),
+        "a hydrostatic column is under pressure at t = 0"
+    );
+    for (p, rho) in f.pressure.iter().zip(&f.density) {
+        assert_eq!(*p, eos.pressure(*rho), "ρ = {rho}");
+    }
 }

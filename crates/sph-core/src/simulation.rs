@@ -4,7 +4,10 @@
 //! the Verlet lists, where the scene keeps them) → pair loop → Lennard-Jones repulsion (if any)
 //! → wall backstop (if any) → body forces (if any).
 
+mod initial;
 mod state;
+
+pub use initial::FluidField;
 
 use std::time::Instant;
 
@@ -132,7 +135,7 @@ impl<const D: usize> Simulation<D> {
             }
             _ => None,
         };
-        Self {
+        let mut sim = Self {
             n_real,
             time: 0.0,
             steps: 0,
@@ -162,7 +165,10 @@ impl<const D: usize> Simulation<D> {
             tripped: None,
             warnings: Vec::new(),
             s: parts,
-        }
+        };
+        // the initial state's pressure follows from its density, as every later state's does
+        sim.pressures();
+        sim
     }
 
     /// Simulated time.
