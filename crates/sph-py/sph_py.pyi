@@ -152,7 +152,7 @@ class Simulation:
         """Builds the scene of the case in the TOML `text`.
 
         `overrides` as for from_file; `name` is the case's name unless the text has one. Raises
-        CaseError (a ValueError) or TypeError as from_file does, the message without a file name.
+        CaseError (a ValueError) or TypeError as from_file does, the message "<name>: <error>".
         """
     def step(self, n: int = 1) -> int:
         """Takes up to `n` steps (fewer if the run reaches time.t_end or goes unstable); returns
@@ -181,13 +181,35 @@ class Simulation:
         """2 or 3."""
     @property
     def positions(self) -> FloatArray:
-        """Positions (m), N x dimension: fluid then wall particles, in the order they were made."""
+        """Positions (m), N x dimension: fluid then wall particles, in the order they were made.
+
+        A copy. Before the first step, assigning an array of the fluid's rows (n_fluid x
+        dimension, finite, inside the domain) moves the fluid particles; see velocities.
+        """
+    @positions.setter
+    def positions(self, values: ArrayLike) -> None: ...
     @property
     def velocities(self) -> FloatArray:
-        """Velocities (m/s), N x dimension, in the order of positions."""
+        """Velocities (m/s), N x dimension, in the order of positions.
+
+        A copy. Before the first step, assigning an array of the fluid's rows (n_fluid x
+        dimension, finite; the fluid rows come first, n_fluid = summary()["particles"]["fluid"])
+        sets the fluid's velocities: the run then goes as that of a case starting in this
+        state, bit for bit (the energy monitor takes E₀ from it). ValueError for another shape,
+        a value that is not finite, or a step already taken; the state is left as it was.
+        """
+    @velocities.setter
+    def velocities(self, values: ArrayLike) -> None: ...
     @property
     def density(self) -> FloatArray:
-        """Densities (kg/m³), N, in the order of positions."""
+        """Densities (kg/m³), N, in the order of positions.
+
+        A copy. Before the first step, assigning an array of the fluid's n_fluid densities
+        (finite, positive) sets them, and the pressure follows from them by the equation of
+        state; see velocities.
+        """
+    @density.setter
+    def density(self, values: ArrayLike) -> None: ...
     @property
     def pressure(self) -> FloatArray:
         """Pressures (Pa), N, in the order of positions."""
@@ -221,14 +243,15 @@ class Simulation:
         """The background grid's cells (cases with [averaging]; None otherwise).
 
         A dict of arrays, centre (M x dimension, m), count (fluid particles, per sample for a
-        time average), u (M x dimension, m/s), rho, p; the latest space averages, or with time_average the averages over the
-        steps from averaging.t_start on (no cells before then). Cells are in order, axis 0
-        fastest.
+        time average), u (M x dimension, m/s), rho, p; the latest space averages, or with
+        time_average the averages over the steps from averaging.t_start on (None before then).
+        Cells are in order, axis 0 fastest.
         """
     def averaged_profile(self, time_average: bool = False) -> Optional[Dict[str, FloatArray]]:
         """The background grid's profile along y (cases with [averaging]; None otherwise).
 
         A dict of arrays y (row centre, m), u (mean x-velocity, m/s), rho, p and count (fluid
         particles, per sample for a time average), each row the mean over its non-empty cells;
-        the latest space averages, or with time_average those averaged in time.
+        the latest space averages, or with time_average those averaged in time (None before
+        averaging.t_start).
         """

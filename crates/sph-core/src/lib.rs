@@ -141,9 +141,10 @@ impl AnySimulation {
         both!(self, s => s.particles().pos.first().map_or(0, |x| x.len()))
     }
 
-    /// The background grid's space or time averages: (cell centre, average) per cell.
+    /// The background grid's space or time averages: (cell centre, average) per cell; `None`
+    /// without a background grid, or for the time averages before sampling starts.
     pub fn averages(&self, time_average: bool) -> Option<Vec<(Vec<f64>, averaging::CellAverage)>> {
-        both!(self, s => s.averaging().map(|g| {
+        both!(self, s => s.averaging().filter(|g| !time_average || g.samples() > 0).map(|g| {
             let cells = if time_average { g.time_averages() } else { g.space_averages() };
             cells.into_iter().map(|(x, c)| (x.as_slice().to_vec(), c)).collect()
         }))
@@ -161,9 +162,9 @@ impl AnySimulation {
         }))
     }
 
-    /// A profile along y of the background grid's averages.
+    /// A profile along y of the background grid's averages; `None` as for [`Self::averages`].
     pub fn averaged_profile(&self, time_average: bool) -> Option<Vec<averaging::ProfilePoint>> {
-        both!(self, s => s.averaging().map(|g| g.profile(1, time_average)))
+        both!(self, s => s.averaging().filter(|g| !time_average || g.samples() > 0).map(|g| g.profile(1, time_average)))
     }
 
     /// Front and height measurements (dam break).
@@ -179,6 +180,11 @@ impl AnySimulation {
     /// The particle fields, fluid and wall, in creation order.
     pub fn fields(&self) -> Fields {
         both!(self, s => View::fields(s))
+    }
+
+    /// See [`Simulation::set_fluid`].
+    pub fn set_fluid(&mut self, field: simulation::FluidField, values: &[f64]) -> Result<()> {
+        both!(self, s => s.set_fluid(field, values))
     }
 }
 

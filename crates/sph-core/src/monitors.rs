@@ -44,6 +44,11 @@ impl<const D: usize> EnergyBudget<D> {
         (scale > 0.0).then_some(budget)
     }
 
+    /// The budget of the same scene started from the state `p` instead.
+    pub(crate) fn restart(&self, p: &Particles<D>, n_fluid: usize) -> Option<Self> {
+        Self::new(p, n_fluid, self.gravity)
+    }
+
     /// E = Σ m (½|v|² − g·x) over the fluid.
     fn energy(&self, p: &Particles<D>, n_fluid: usize) -> f64 {
         (0..n_fluid)

@@ -3,11 +3,12 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use sph_core::config::case_name;
+use sph_core::simulation::FluidField;
 use sph_core::{AnySimulation, Case};
 
 use crate::analytic::ChannelFlow;
@@ -51,12 +52,12 @@ impl Simulation {
 
     /// Builds the scene of the case in the TOML `text`; `overrides` as for from_file; `name` is
     /// the case's name unless the text has one. Raises CaseError (a ValueError) or TypeError as
-    /// from_file does, the message without a file name.
+    /// from_file does, the message "<name>: <error>".
     #[staticmethod]
     #[pyo3(signature = (text, overrides = None, name = "case"))]
     fn from_toml(py: Python<'_>, text: &str, overrides: Option<&Bound<'_, PyDict>>, name: &str) -> PyResult<Self> {
-        let case = Case::from_toml(text, &toml_pairs("", overrides)?).map_err(|e| case_error("", e))?;
-        build(py, "", &case, name)
+        let case = Case::from_toml(text, &toml_pairs(name, overrides)?).map_err(|e| case_error(name, e))?;
+        build(py, name, &case, name)
     }
 
     /// Takes up to `n` steps (fewer if the run reaches time.t_end or goes unstable); returns the
@@ -119,23 +120,42 @@ impl Simulation {
     }
 
     /// Positions (m), N x dimension: fluid then wall particles, in the order they were made.
+    /// Before the first step, assigning an array of the fluid's rows (n_fluid x dimension,
+    /// inside the domain) moves the fluid particles.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let f = self.sim.fields();
         rows(py, f.positions, f.dimension)
     }
 
-    /// Velocities (m/s), N x dimension, in the order of positions.
+    #[setter]
+    fn set_positions(&mut self, values: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<()> {
+        self.set_fluid(FluidField::Positions, values.shape(), values.as_array().iter().copied().collect())
+    }
+
+    /// Velocities (m/s), N x dimension, in the order of positions. Before the first step,
+    /// assigning an array of the fluid's rows (n_fluid x dimension) sets the fluid's velocities.
     #[getter]
     fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let f = self.sim.fields();
         rows(py, f.velocities, f.dimension)
     }
 
-    /// Densities (kg/m³), N, in the order of positions.
+    #[setter]
+    fn set_velocities(&mut self, values: PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<()> {
+        self.set_fluid(FluidField::Velocities, values.shape(), values.as_array().iter().copied().collect())
+    }
+
+    /// Densities (kg/m³), N, in the order of positions. Before the first step, assigning an
+    /// array of the fluid's n_fluid densities (positive) sets them, and the pressure follows.
     #[getter]
     fn density<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.sim.fields().density)
+    }
+
+    #[setter]
+    fn set_density(&mut self, values: PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<()> {
+        self.set_fluid(FluidField::Density, values.shape(), values.as_array().iter().copied().collect())
     }
 
     /// Pressures (Pa), N, in the order of positions.
@@ -190,8 +210,8 @@ impl Simulation {
     /// The background grid's cells (cases with [averaging]; None otherwise): a dict of arrays,
     /// centre (M x dimension, m), count (fluid particles, per sample for a time average), u
     /// (M x dimension, m/s), rho, p; the latest space averages, or with time_average the
-    /// averages over the steps from averaging.t_start on (no cells before then). Cells are in
-    /// order, axis 0 fastest.
+    /// averages over the steps from averaging.t_start on (None before then). Cells are in order,
+    /// axis 0 fastest.
     #[pyo3(signature = (time_average = false))]
     fn averages<'py>(&self, py: Python<'py>, time_average: bool) -> PyResult<Option<Bound<'py, PyDict>>> {
         let Some(cells) = self.sim.averages(time_average) else {
@@ -213,7 +233,7 @@ impl Simulation {
     /// The background grid's profile along y (cases with [averaging]; None otherwise): a dict of
     /// arrays y (row centre, m), u (mean x-velocity, m/s), rho, p and count (fluid particles, per
     /// sample for a time average), each row the mean over its non-empty cells; the latest space
-    /// averages, or with time_average those averaged in time.
+    /// averages, or with time_average those averaged in time (None before averaging.t_start).
     #[pyo3(signature = (time_average = false))]
     fn averaged_profile<'py>(&self, py: Python<'py>, time_average: bool) -> PyResult<Option<Bound<'py, PyDict>>> {
         let Some(points) = self.sim.averaged_profile(time_average) else {
@@ -238,6 +258,24 @@ impl Simulation {
 }
 
 impl Simulation {
+    /// Sets `field` of the fluid particles from an array of `shape` holding `values`
+    /// (row-major): one row per fluid particle, as the first rows of the field's getter.
+    fn set_fluid(&mut self, field: FluidField, shape: &[usize], values: Vec<f64>) -> PyResult<()> {
+        let (fluid, dim) = (self.sim.summary().particles.fluid, self.sim.dimension());
+        let want: Vec<usize> = match field {
+            FluidField::Density => vec![fluid],
+            _ => vec![fluid, dim],
+        };
+        if shape != want.as_slice() {
+            return Err(PyValueError::new_err(format!(
+                "{}: an array of shape {shape:?} where the fluid's {fluid} particles need {want:?} \
+                 (the fluid's rows, which come first)",
+                field.name()
+            )));
+        }
+        self.sim.set_fluid(field, &values).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
     /// Runs to `until` or for `max_steps` steps, in chunks of about CHUNK without the GIL,
     /// checking for signals between them.
     fn advance(&mut self, py: Python<'_>, until: f64, max_steps: Option<u64>) -> PyResult<u64> {

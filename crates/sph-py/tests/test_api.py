@@ -118,7 +118,8 @@ def test_fields_are_numpy_arrays(couette):
 def test_background_grid(couette):
     sim = sph_py.Simulation.from_file(couette, {**QUICK, "averaging.cell_size": 0.1, "averaging.t_start": 0.5})
     sim.run(until=0.25)
-    assert len(sim.averages(time_average=True)["count"]) == 0  # not averaging in time before t_start
+    # not averaging in time before t_start
+    assert sim.averages(time_average=True) is None and sim.averaged_profile(time_average=True) is None
     sim.run()
     cells = sim.averages()
     assert cells["centre"].shape == cells["u"].shape == (len(cells["count"]), 2)
@@ -165,11 +166,13 @@ def test_errors_name_the_file_the_key_and_the_value(couette, tmp_path):
     bad.write_bytes(b"name = '\xff'\n")
     with pytest.raises(ValueError, match=f"^{bad}: cannot read the case file: "):
         sph_py.Simulation.from_file(bad)
-    # without a file, the message is the error alone
-    with pytest.raises(sph_py.CaseError, match="^TOML parse error"):
+    # without a file, the message names the case
+    with pytest.raises(sph_py.CaseError, match="^case: TOML parse error"):
         sph_py.Simulation.from_toml("[fluid")
-    with pytest.raises(sph_py.CaseError, match="^fluid.viscosity = -1: must be"):
-        sph_py.Simulation.from_toml(COUETTE_TEXT, {"fluid.viscosity": -1})
+    with pytest.raises(sph_py.CaseError, match="^plates: fluid.viscosity = -1: must be"):
+        sph_py.Simulation.from_toml(COUETTE_TEXT, {"fluid.viscosity": -1}, name="plates")
+    with pytest.raises(TypeError, match="^plates: override fluid.viscosity: a NoneType has no TOML form"):
+        sph_py.Simulation.from_toml(COUETTE_TEXT, {"fluid.viscosity": None}, name="plates")
 
 
 def test_a_case_that_cannot_be_built_is_a_case_error(couette):
