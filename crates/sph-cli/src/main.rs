@@ -2,6 +2,7 @@
 
 mod animation;
 mod chart;
+mod clean;
 mod convergence;
 #[cfg(feature = "hdf5")]
 mod h5part;
@@ -92,6 +93,12 @@ fn run(args: RunArgs) -> Result<ExitCode> {
     let case = load_case(&args.case, &args.set)?;
     let name = case_name(&args.case);
     let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&name));
+    if args.resume.is_none() {
+        let removed = clean::clear(&out)?;
+        if !args.quiet && !removed.is_empty() {
+            eprintln!("{}: removed the {} outputs of an earlier run", out.display(), removed.len());
+        }
+    }
     std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the output folder", out.display()))?;
     let mut sim = AnySimulation::new(&case, &name).map_err(|e| anyhow::anyhow!("{}: {e}", args.case.display()))?;
     if let Some(path) = &args.resume {

@@ -275,3 +275,51 @@ fn snapshots_are_refused_without_hdf5() {
         "{err}"
     );
 }
+
+/// The files under `dir`, relative to it.
+fn files_under(dir: &std::path::Path) -> std::collections::BTreeSet<PathBuf> {
+    let mut files = std::collections::BTreeSet::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            files.extend(files_under(&path).into_iter().map(|f| path.strip_prefix(dir).unwrap().join(f)));
+        } else {
+            files.insert(path.strip_prefix(dir).unwrap().to_path_buf());
+        }
+    }
+    files
+}
+
+#[test]
+fn a_run_removes_the_outputs_of_an_earlier_run_and_nothing_else() {
+    let run = |out: &PathBuf, args: &[&str]| {
+        let status = sph().args(args).args(["--quiet", "--out"]).arg(out).status().unwrap();
+        assert!(status.success(), "{args:?}");
+    };
+    let (out, fresh) = (tmp("second-run"), tmp("second-run-fresh"));
+    // a dam break with snapshots and pictures, a Couette channel with profiles, and the user's files
+    let dam_break = ["run", "cases/dam_break.toml", "--plots", "--set", "particles.spacing=0.005715"];
+    run(&out, &[&dam_break[..], &["--set", "time.t_end=0.02"]].concat());
+    let couette = [
+        "run",
+        "cases/couette.toml",
+        "--set",
+        "particles.spacing=0.1",
+        "--set",
+        "time.t_end=0.5",
+    ];
+    run(&out, &[&couette[..], &["--plots", "--set", "reference.times=[0.25, 0.5]"]].concat());
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    std::fs::write(out.join("plots/mine.png"), "mine").unwrap();
+    let last = [&couette[..], &["--set", "reference.times=[0.1]"]].concat();
+    run(&out, &last);
+    run(&fresh, &last);
+    let mut expected = files_under(&fresh);
+    expected.extend(["notes.txt", "plots/mine.png"].map(PathBuf::from));
+    assert_eq!(files_under(&out), expected);
+    // a folder of nothing but the pictures goes
+    std::fs::remove_file(out.join("plots/mine.png")).unwrap();
+    run(&out, &[&couette[..], &["--plots", "--set", "reference.times=[0.5]"]].concat());
+    run(&out, &last);
+    assert!(!out.join("plots").exists());
+}
