@@ -48,42 +48,35 @@ pub fn write_all(dir: &Path, sim: &AnySimulation, summary: &Summary) -> Result<(
     Ok(())
 }
 
-/// Legend-only entries saying what markers and lines stand for.
-fn key(dots: &str, line: &str) -> [Curve; 2] {
-    let entry = |label: &str, mark| Curve {
-        label: Some(label.into()),
-        points: Vec::new(),
-        mark,
-        color: BLACK.to_rgba(),
-    };
-    [entry(dots, Mark::Dots), entry(line, Mark::Line)]
-}
-
 fn profiles(path: &Path, sim: &AnySimulation, case: &str) -> Result<()> {
-    let mut curves: Vec<Curve> = key("SPH", "series").into();
-    for (k, p) in sim.profiles().iter().enumerate() {
-        curves.push(Curve {
-            label: None,
-            points: p.rows.iter().map(|r| (r.u_sph, r.y)).collect(),
-            mark: Mark::Dots,
-            color: chart::colour(k),
-        });
-        curves.push(Curve {
-            label: Some(format!("t = {} s", p.time)),
-            points: series_profile(sim, p),
-            mark: Mark::Line,
-            color: chart::colour(k),
-        });
-    }
     let axes = Axes {
-        title: format!("{case}: velocity profiles, SPH against the series"),
+        title: format!("{case}: velocity profiles, SPH (dots) against the series (lines)"),
         x_desc: "u (m/s)".into(),
         y_desc: "y (m)".into(),
         x_log: false,
         y_log: false,
         legend: SeriesLabelPosition::LowerRight,
     };
-    chart::write_png(path, &axes, &curves)
+    chart::write_png(path, &axes, &profile_curves(sim))
+}
+
+/// Per reference time, in its colour: the SPH rows as dots, the series as a line, and one
+/// legend entry with both.
+fn profile_curves(sim: &AnySimulation) -> Vec<Curve> {
+    let mut curves = Vec::new();
+    for (k, p) in sim.profiles().iter().enumerate() {
+        let curve = |label, points, mark| Curve {
+            label,
+            points,
+            mark,
+            color: chart::colour(k),
+        };
+        // one legend entry per time, its marker and line in its colour
+        curves.push(curve(Some(format!("t = {} s", p.time)), Vec::new(), Mark::LineDots));
+        curves.push(curve(None, p.rows.iter().map(|r| (r.u_sph, r.y)).collect(), Mark::Dots));
+        curves.push(curve(None, series_profile(sim, p), Mark::Line));
+    }
+    curves
 }
 
 /// The series at time `p.time`, finely sampled across the channel (the profile's rows where
@@ -171,4 +164,30 @@ fn dam_break(path: &Path, sim: &AnySimulation, case: &str) -> Result<()> {
     )?;
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_profiles_have_one_legend_entry_per_time_with_marker_and_line_in_its_colour() {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/couette.toml")).unwrap();
+        let sets = [
+            ("particles.spacing", "0.1"),
+            ("time.t_end", "0.2"),
+            ("reference.times", "[0.1, 0.2]"),
+        ];
+        let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        let mut sim = AnySimulation::new(&sph_core::Case::from_toml(&text, &sets).unwrap(), "couette").unwrap();
+        sim.run(f64::INFINITY, None, |_| true);
+        let curves = profile_curves(&sim);
+        let entries: Vec<&Curve> = curves.iter().filter(|c| c.label.is_some()).collect();
+        assert_eq!(entries.len(), 2);
+        for (k, e) in entries.iter().enumerate() {
+            assert!(matches!(e.mark, Mark::LineDots) && e.points.is_empty());
+            assert_eq!(e.color, chart::colour(k));
+            assert_eq!(curves.iter().filter(|c| c.color == chart::colour(k)).count(), 3);
+        }
+    }
 }
