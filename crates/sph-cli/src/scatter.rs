@@ -179,9 +179,11 @@ fn colour_bar(area: &Area, label: &str, scale: &Range<f64>, text: bool) -> Resul
     let mut mesh = chart.configure_mesh();
     mesh.disable_mesh().x_labels(0);
     if text {
+        // no tick marks, which read as minus signs before the labels
         mesh.y_desc(label)
             .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 15));
+            .axis_desc_style(("sans-serif", 15))
+            .set_tick_mark_size(LabelAreaPosition::Right, 0);
     } else {
         mesh.y_labels(0);
     }
