@@ -1,8 +1,7 @@
 //! The HDF5 snapshot writer: `snapshots.h5` in the H5Part layout (one group `Step#N` per
 //! snapshot with attribute `TimeValue` and one 1-D dataset per particle field, fluid and wall
 //! particles in creation order), the case as run in the root attribute `case`, the background
-//! grid's final averages in group `grid`, the arrays only the XDMF file reads in group `xdmf`
-//! (see [`crate::xdmf`]), and `snapshots.xmf` beside it.
+//! grid's final averages in group `grid`, and `snapshots.xmf` beside it.
 
 use std::path::{Path, PathBuf};
 
@@ -115,10 +114,6 @@ impl Snapshots {
             let due = self.interval.is_some_and(|i| time >= self.next - 1e-9 * i);
             if at > steps || !due {
                 self.file.unlink(&name)?;
-                let arrays = format!("{}/{name}", xdmf::GROUP);
-                if self.file.link_exists(&arrays) {
-                    self.file.unlink(&arrays)?;
-                }
             } else {
                 self.written.push((time, at));
                 self.schedule(time);
@@ -154,15 +149,6 @@ impl Snapshots {
         if self.written.last().is_none_or(|w| w.1 != sim.steps()) {
             self.write_step(sim.time(), sim.steps(), &sim.fields())?;
         }
-        let vertices = self.xdmf_group().and_then(|x| match x.link_exists(xdmf::VERTICES) {
-            true => Ok(()),
-            false => x
-                .new_dataset_builder()
-                .with_data(&xdmf::vertices(self.particles))
-                .create(xdmf::VERTICES)
-                .map(drop),
-        });
-        vertices.with_context(|| format!("{}: cannot write the vertices for XDMF", self.path.display()))?;
         let grid = sim.averaging_grid();
         let mut groups = Vec::new();
         if let Some(shape) = &grid {
@@ -210,16 +196,6 @@ impl Snapshots {
         if kind {
             g.new_dataset_builder().with_data(&f.kind).create("kind")?;
         }
-        if f.dimension == 2 {
-            g.new_dataset_builder().with_data(&vec![0.0; f.density.len()]).create("z")?;
-        }
-        let velocity = self.fields.contains(&SnapshotField::Velocity);
-        let arrays = [(xdmf::POSITION, &f.positions), (xdmf::VELOCITY, &f.velocities)];
-        let x = self.xdmf_group()?.create_group(name)?;
-        for (name, flat) in arrays.into_iter().take(1 + usize::from(velocity)) {
-            let data = xdmf::rows_of_three(flat, f.dimension);
-            x.new_dataset::<f64>().shape([data.len() / 3, 3]).create(name)?.write_raw(&data)?;
-        }
         self.set_layout(&columns, kind, f.density.len());
         Ok(())
     }
@@ -244,14 +220,6 @@ impl Snapshots {
             }
         }
         (columns, kind)
-    }
-
-    /// The group of the arrays that only the XDMF file reads.
-    fn xdmf_group(&self) -> hdf5::Result<hdf5::Group> {
-        match self.file.link_exists(xdmf::GROUP) {
-            true => self.file.group(xdmf::GROUP),
-            false => self.file.create_group(xdmf::GROUP),
-        }
     }
 
     /// Records the datasets of a step, for the XDMF file.

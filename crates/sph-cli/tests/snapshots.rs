@@ -68,12 +68,10 @@ fn snapshots_hold_the_fields_at_each_interval_and_the_final_state() {
     for g in &steps {
         let mut names = g.member_names().unwrap();
         names.sort();
-        // beside the H5Part fields, z = 0 in 2D for ParaView's H5PartReader
-        assert_eq!(names, ["kind", "mass", "p", "rho", "vx", "vy", "x", "y", "z"]);
+        assert_eq!(names, ["kind", "mass", "p", "rho", "vx", "vy", "x", "y"]);
         for name in &names {
             assert_eq!(g.dataset(name).unwrap().shape(), [n], "{name}");
         }
-        assert!(column(g, "z").iter().all(|&z| z == 0.0));
         let kind: Vec<u8> = g.dataset("kind").unwrap().read_raw().unwrap();
         assert_eq!(kind.iter().filter(|&&k| k == 0).count(), 120);
         assert_eq!(kind.iter().filter(|&&k| k == 1).count(), 72);
@@ -185,10 +183,9 @@ fn xdmf_points_at_datasets_that_exist_with_the_stated_dimensions() {
     );
     check_xdmf(&out, |doc, file, heavy| {
         assert_eq!(steps(file).len(), 4, "t = 0, 0.2, 0.4, 0.5");
-        // vertices, position, rho, kind per step; vx, vy, rho, p, count for the grid's space and
-        // time averages
+        // x, y, rho, kind per step; vx, vy, rho, p, count for the grid's space and time averages
         assert_eq!(heavy, 4 * 4 + 2 * 5);
-        assert_eq!(attribute(doc, "Step#2", "Geometry", "GeometryType"), "XYZ");
+        assert_eq!(attribute(doc, "Step#2", "Geometry", "GeometryType"), "X_Y");
         assert_eq!(attribute(doc, "background_grid", "Topology", "TopologyType"), "2DCoRectMesh");
         assert_eq!(
             attribute(doc, "background_grid", "Topology", "Dimensions"),
@@ -218,10 +215,9 @@ fn a_3d_run_has_z_and_a_3d_mesh() {
     check_xdmf(&out, |doc, file, heavy| {
         let n = steps(file).len();
         assert_eq!(n, 6, "the initial state and 5 steps of 2e-3 s");
-        // vertices, position, vx, vy, vz, rho, p, mass, kind, velocity per step; vx, vy, vz, rho,
-        // p, count per average
+        // x, y, z, vx, vy, vz, rho, p, mass, kind per step; vx, vy, vz, rho, p, count per average
         assert_eq!(heavy, n * 10 + 2 * 6);
-        assert_eq!(attribute(doc, "Step#0", "Geometry", "GeometryType"), "XYZ");
+        assert_eq!(attribute(doc, "Step#0", "Geometry", "GeometryType"), "X_Y_Z");
         assert_eq!(attribute(doc, "background_grid", "Topology", "TopologyType"), "3DCoRectMesh");
         // 3 m × 1 m × 3 m in cells of 0.25 m, nodes listed z, y, x
         assert_eq!(attribute(doc, "background_grid", "Topology", "Dimensions"), "13 5 13");
@@ -256,7 +252,7 @@ fn max_steps_writes_the_final_state_alone_without_an_interval() {
     assert_eq!(scalar::<u64>(&steps[0], "steps"), 7);
     let mut names = steps[0].member_names().unwrap();
     names.sort();
-    assert_eq!(names, ["vx", "vy", "x", "y", "z"]);
+    assert_eq!(names, ["vx", "vy", "x", "y"]);
     let t: f64 = scalar(&steps[0], "TimeValue");
     assert!((t - summary(&out)["time"].as_f64().unwrap()).abs() < 1e-12, "{t}");
 }
