@@ -10,7 +10,7 @@ venv=target/python-venv
 rm -rf "$venv"
 "${PYTHON:-python3}" -m venv "$venv"
 export PIP_DISABLE_PIP_VERSION_CHECK=1
-"$venv/bin/python" -m pip install --progress-bar off ./crates/sph-py numpy h5py pytest
+"$venv/bin/python" -m pip install --progress-bar off ./crates/sph-py numpy h5py msgpack pytest
 if [ -z "${SPH_BIN:-}" ]; then
     cargo build -q -p sph-cli
     export SPH_BIN="$PWD/target/debug/sph"

@@ -124,6 +124,7 @@ fn poiseuille_at_re_001_follows_the_series_at_l20() {
         ("time.t_end", "100.0"),
         ("reference.times", "[100.0]"),
         ("averaging.t_start", "100.0"),
+        ("walls.no_slip", "\"quadratic\""),
     ];
     let errs = errors("poiseuille.toml", &o);
     assert_eq!(errs.len(), 1);

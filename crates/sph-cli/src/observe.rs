@@ -195,7 +195,7 @@ mod tests {
 
     fn sim() -> AnySimulation {
         let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/poiseuille.toml")).unwrap();
-        let case = sph_core::Case::from_toml(&text, &[("particles.spacing".into(), "0.1".into())]).unwrap();
+        let case = sph_core::Case::from_toml(&text, &[("particles.spacing".into(), "0.05".into())]).unwrap();
         AnySimulation::new(&case, "poiseuille").unwrap()
     }
 

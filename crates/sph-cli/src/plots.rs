@@ -174,7 +174,7 @@ mod tests {
     fn the_profiles_have_one_legend_entry_per_time_with_marker_and_line_in_its_colour() {
         let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/couette.toml")).unwrap();
         let sets = [
-            ("particles.spacing", "0.1"),
+            ("particles.spacing", "0.05"),
             ("time.t_end", "0.2"),
             ("reference.times", "[0.1, 0.2]"),
         ];

@@ -13,20 +13,33 @@
 //!     density = 1000.0
 //!     viscosity = 1e-6
 //!     max_speed = 0.05
-//!     [geometry]
-//!     kind = "channel"
-//!     width = 1e-3
-//!     top_wall_velocity = 0.05
 //!     [particles]
 //!     spacing = 1e-4
-//!     [walls]
-//!     model = "fixed_particles"
+//!     [domain]
+//!     min = [0.0, 0.0]
+//!     max = [1.2e-3, 1e-3]
+//!     periodic = [true, false]
+//!     [blocks.fluid]
+//!     shape = "box"
+//!     min = [0.0, 0.0]
+//!     max = [1.2e-3, 1e-3]
+//!     [boundaries.floor]
+//!     shape = "box"
+//!     min = [0.0, 0.0]
+//!     max = [1.2e-3, 1e-3]
+//!     faces = ["-y"]
+//!     [boundaries.lid]
+//!     shape = "box"
+//!     min = [0.0, 0.0]
+//!     max = [1.2e-3, 1e-3]
+//!     faces = ["+y"]
+//!     velocity = [0.05, 0.0]
 //!     [time]
 //!     t_end = 1e-3
 //! "#, &[]).unwrap();
 //! let mut sim = AnySimulation::new(&case, "couette").unwrap();
 //! sim.run(f64::INFINITY, None, |_| true);
-//! assert_eq!(sim.summary().status, "ok");
+//! assert_eq!(sim.summary().status.name(), "ok");
 //! ```
 #![forbid(unsafe_code)]
 

@@ -7,11 +7,19 @@ import pytest
 CASES = Path(__file__).resolve().parents[3] / "cases"
 
 
-def channel_length(flow: str, length: float) -> dict:
-    """Overrides that make the channel of cases/<flow>.toml `length` long (along x)."""
+def channel_length(flow: str, length: float, dimension: int = 2) -> dict:
+    """Overrides that make the channel of cases/<flow>.toml `length` long (along x, and as deep
+    along z in 3D)."""
     walls = {"couette": ["lower_plate", "upper_plate"], "poiseuille": ["plates"]}[flow]
-    box = [length, 1.0]
-    return {"domain.max": box, "blocks.fluid.max": box, **{f"boundaries.{w}.max": box for w in walls}}
+    lo, hi = ([0.0, 0.0], [length, 1.0]) if dimension == 2 else ([0.0, 0.0, 0.0], [length, 1.0, length])
+    o = {"dimension": dimension}
+    for table in ["domain", "blocks.fluid", *[f"boundaries.{w}" for w in walls]]:
+        o[f"{table}.min"], o[f"{table}.max"] = lo, hi
+    if dimension == 3:
+        o["domain.periodic"] = [True, False, True]
+        if flow == "couette":
+            o["boundaries.upper_plate.motion"] = {"kind": "translate", "velocity": [1.0, 0.0, 0.0]}
+    return o
 
 
 @pytest.fixture(scope="session")

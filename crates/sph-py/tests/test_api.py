@@ -32,11 +32,17 @@ periodic = [true, false]
 shape = "box"
 min = [0.0, 0.0]
 max = [1.2, 1.0]
-[boundaries.plates]
+[boundaries.lower]
 shape = "box"
 min = [0.0, 0.0]
 max = [1.2, 1.0]
-faces = ["-y", "+y"]
+faces = ["-y"]
+[boundaries.upper]
+shape = "box"
+min = [0.0, 0.0]
+max = [1.2, 1.0]
+faces = ["+y"]
+velocity = [1.0, 0.0]
 [walls]
 model = "fixed_particles"
 [time]
@@ -105,7 +111,7 @@ def test_step_and_run(couette):
 
 
 def test_fields_are_numpy_arrays(couette):
-    sim = sph_py.Simulation.from_file(couette, {**QUICK, "dimension": 3, "forces.body": [0.0, 0.0, 0.0]})
+    sim = sph_py.Simulation.from_file(couette, {**QUICK, **channel_length("couette", 1.2, 3), "forces.body": [0.0, 0.0, 0.0]})
     sim.step(10)
     s = sim.summary()
     n = s["particles"]["fluid"] + s["particles"]["wall"]

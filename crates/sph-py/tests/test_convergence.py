@@ -67,6 +67,8 @@ def test_the_files_are_the_clis(study):
         pytest.skip(f"{sph} is missing: build it with `cargo build -p sph-cli`")
     cli = out / "cli"
     sets = ["--set", f"time.t_end={T_END}", "--set", f"reference.times=[{T_END / 2}, {T_END}]"]
+    for key, value in channel_length("poiseuille", 1.2).items():
+        sets += ["--set", f"{key}={value}"]
     spacings = ",".join(map(str, SPACINGS))
     subprocess.run(
         [sph, "convergence", ROOT / "cases" / "poiseuille.toml", "--out", cli, "--spacings", spacings, *sets, "--quiet"],

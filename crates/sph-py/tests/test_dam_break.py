@@ -17,7 +17,7 @@ def test_front_and_height_follow_martin_and_moyce(cases):
     assert s["status"] == "ok" and sim.time == sim.t_end
     assert sim.time * np.sqrt(9.81 / A) >= 10, "ran to t sqrt(g/a) = 10"
     errors = {e["name"]: e for e in s["reference_errors"]}
-    assert set(errors) == {"front", "height"}
+    assert set(errors) == {"front", "front_t3", "height"}
     for e in errors.values():
         assert 0 <= e["range"][0] < e["range"][1]
     assert errors["front"]["rms"] <= 0.2, s["reference_errors"]

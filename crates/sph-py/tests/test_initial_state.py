@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 
 import sph_py
+from conftest import channel_length
 
 ROOT = Path(__file__).resolve().parents[3]
 # a coarse Couette channel: 12 x 10 fluid particles
-QUICK = {"particles.spacing": 0.1, "time.t_end": 0.2, "reference.times": [0.2]}
+QUICK = {"particles.spacing": 0.1, "time.t_end": 0.2, "reference.times": [0.2], **channel_length("couette", 1.2)}
 
 
 def tait(rho, rho0, c0, gamma=7.0):
@@ -75,15 +76,18 @@ def test_the_run_is_that_of_a_case_starting_in_the_state(cases, tmp_path):
     # the checkpoint of step 0, its fluid rows replaced (at step 0 the particles are stored in
     # creation order, the fluid first), resumed to the end
     subprocess.run([*command, "--max-steps", "0"], check=True, timeout=60)
-    checkpoint = tmp_path / "checkpoint.json"
-    c = json.loads(checkpoint.read_text())
+    msgpack = pytest.importorskip("msgpack")
+    checkpoint = tmp_path / "checkpoint.bin"
+    # the magic and the format version, then the checkpoint as MessagePack
+    header, body = checkpoint.read_bytes()[:12], checkpoint.read_bytes()[12:]
+    c = msgpack.unpackb(body)
     sim = sph_py.Simulation.from_file(cases / "couette.toml", QUICK)
     n, d = fluid_rows(sim), sim.dimension
     x, v, rho = new_state(sim)
     q = c["particles"]
     assert c["steps"] == 0 and q["id"][:n] == list(range(n))
     q["pos"][: n * d], q["vel"][: n * d], q["rho"][:n] = x.ravel().tolist(), v.ravel().tolist(), rho.tolist()
-    checkpoint.write_text(json.dumps(c))
+    checkpoint.write_bytes(header + msgpack.packb(c))
     subprocess.run([*command, "--resume", str(checkpoint)], check=True, timeout=60)
     resumed = json.loads((tmp_path / "summary.json").read_text())
 

@@ -97,6 +97,9 @@ def test_python_writes_what_the_cli_writes(tmp_path):
     sph_py = pytest.importorskip("sph_py")
     overrides = {
         "particles.spacing": 0.1,
+        "domain.max": [1.2, 1.0],
+        "blocks.fluid.max": [1.2, 1.0],
+        "boundaries.plates.max": [1.2, 1.0],
         "time.t_end": 0.5,
         "reference.times": [0.5],
         "averaging.t_start": 0.25,

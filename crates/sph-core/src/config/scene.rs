@@ -459,7 +459,7 @@ impl Boundary {
 /// Checks that each table of `tables` (blocks or boundaries, `kind` their name) uses only the
 /// keys it may hold, so that a misspelt key is an error; serde cannot tell with flattened keys.
 pub fn check_keys(table: &toml::Table) -> Result<()> {
-    for (kind, allowed) in [("blocks", &BLOCK_KEYS[..]), ("boundaries", &BOUNDARY_KEYS[..])] {
+    for (kind, one, allowed) in [("blocks", "block", &BLOCK_KEYS[..]), ("boundaries", "boundary", &BOUNDARY_KEYS[..])] {
         let Some(toml::Value::Table(entries)) = table.get(kind) else {
             continue;
         };
@@ -479,8 +479,7 @@ pub fn check_keys(table: &toml::Table) -> Result<()> {
                     &format!("{kind}.{name}.{key}"),
                     &keys[key],
                     format!(
-                        "unknown key: a {} table takes shape, {}, {}",
-                        &kind[..kind.len() - 1],
+                        "unknown key: a {one} takes shape, {}, {}",
                         SHAPE_KEYS.join(", "),
                         allowed[1..].join(", ")
                     ),
