@@ -56,15 +56,11 @@ fn whole_and_resumed(name: &str, case: &str, set: &[&str], k: &str) -> (std::pat
 }
 
 /// A coarse, short Poiseuille flow (192 particles, dt ≈ 3e-3 s) with its background grid.
-const CHANNEL: [&str; 14] = [
-    "--set",
-    "particles.spacing=0.1",
-    "--set",
-    "domain.max=[1.2, 1.0]",
-    "--set",
-    "blocks.fluid.max=[1.2, 1.0]",
-    "--set",
-    "boundaries.plates.max=[1.2, 1.0]",
+fn channel() -> Vec<&'static str> {
+    [&common::POISEUILLE_L10[..], &CHANNEL_RUN].concat()
+}
+
+const CHANNEL_RUN: [&str; 6] = [
     "--set",
     "time.t_end=0.6",
     "--set",
@@ -75,7 +71,7 @@ const CHANNEL: [&str; 14] = [
 
 #[test]
 fn a_resumed_channel_flow_ends_as_an_uninterrupted_run() {
-    let (whole, parts) = whole_and_resumed("channel", "cases/poiseuille.toml", &CHANNEL, "111");
+    let (whole, parts) = whole_and_resumed("channel", "cases/poiseuille.toml", &channel(), "111");
     for file in ["profile_t0.2.csv", "profile_t0.6.csv", "profile_time_average.csv"] {
         assert_eq!(read(&whole.join(file)), read(&parts.join(file)), "{file}");
     }
@@ -123,7 +119,7 @@ fn a_resumed_dam_break_goes_on_with_its_snapshots() {
 #[test]
 fn a_checkpoint_of_another_case_is_refused() {
     let out = tmp("resume-other");
-    let set = CHANNEL;
+    let set = channel();
     ok(run("cases/poiseuille.toml", &out, &[&set[..], &["--max-steps", "5"]].concat()));
     let checkpoint = out.join("checkpoint.bin");
     let other = [

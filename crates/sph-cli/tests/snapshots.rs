@@ -5,6 +5,9 @@ use std::process::{Command, Output};
 
 use sph_core::output::hdf5::{Object, Reader, Values};
 
+#[allow(dead_code)]
+mod common;
+
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("sph-snapshot-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -15,15 +18,7 @@ fn tmp(name: &str) -> PathBuf {
 fn sph(out: &Path, extra: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_sph"));
     c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
-    c.args(["run", "cases/poiseuille.toml", "--quiet", "--set", "particles.spacing=0.1"]);
-    c.args([
-        "--set",
-        "domain.max=[1.2, 1.0]",
-        "--set",
-        "blocks.fluid.max=[1.2, 1.0]",
-        "--set",
-        "boundaries.plates.max=[1.2, 1.0]",
-    ]);
+    c.args(["run", "cases/poiseuille.toml", "--quiet"]).args(common::POISEUILLE_L10);
     c.args(["--set", "time.t_end=0.5", "--set", "reference.times=[0.5]", "--out"])
         .arg(out);
     for e in extra {

@@ -7,7 +7,7 @@ use crate::column::Probe;
 use crate::config::{Case, Reference, Solution};
 use crate::error::{Error, Result};
 use crate::particles::Vector;
-use crate::scene::boundaries::Boundary;
+use crate::scene::boundaries::{self, Boundary};
 use crate::scene::shapes::Shape;
 
 /// A channel series and where the channel lies: u along `axis`, as a function of the distance
@@ -144,13 +144,7 @@ pub fn column_probe<const D: usize>(case: &Case, r: &Reference, boundaries: &[Bo
         return Err(misfit(solution, "gravity must point down one axis (towards its lower end)"));
     }
     let dx = case.particles.spacing;
-    let touches = |k: usize, at: f64, upper: bool| {
-        boundaries.iter().any(|b| {
-            b.faces
-                .iter()
-                .any(|f| f.axis == k && f.upper == upper && (b.face_plane(*f).point[k] - at).abs() < 0.5 * dx)
-        })
-    };
+    let touches = |k: usize, at: f64, upper: bool| boundaries::walled_at(boundaries, k, at, upper, 0.5 * dx);
     let floor = lo[up];
     if !touches(up, floor, false) {
         return Err(misfit(solution, format!("the column (block {name}) must stand on a walled floor")));

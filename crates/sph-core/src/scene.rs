@@ -114,13 +114,7 @@ fn wall_pressure<const D: usize>(
     dx: f64,
 ) -> f64 {
     let Some(up) = up else { return 0.0 };
-    let on_wall = |k: usize, at: f64, upper: bool| {
-        boundaries.iter().any(|b| {
-            b.faces
-                .iter()
-                .any(|f| f.axis == k && f.upper == upper && (b.face_plane(*f).point[k] - at).abs() < 0.5 * dx)
-        })
-    };
+    let on_wall = |k: usize, at: f64, upper: bool| boundaries::walled_at(boundaries, k, at, upper, 0.5 * dx);
     for (_, shape, f) in blocks.iter().filter(|b| b.2.hydrostatic()) {
         let (lo, hi) = shape.bounds();
         let within = (0..D)

@@ -242,6 +242,16 @@ impl<const D: usize> Boundary<D> {
     }
 }
 
+/// Whether a container among `boundaries` has a walled face across `axis` within `tol` of the
+/// coordinate `at`, its upper face on that axis if `upper`.
+pub fn walled_at<const D: usize>(boundaries: &[Boundary<D>], axis: usize, at: f64, upper: bool, tol: f64) -> bool {
+    boundaries.iter().any(|b| {
+        b.faces
+            .iter()
+            .any(|f| f.axis == axis && f.upper == upper && (b.face_plane(*f).point[axis] - at).abs() < tol)
+    })
+}
+
 fn face(i: usize) -> Face {
     Face {
         axis: i / 2,
