@@ -19,7 +19,7 @@ use shapes::Shape;
 
 use crate::averaging::BackgroundGrid;
 use crate::column::Probe;
-use crate::config::{Case, NoSlipModel, ShapeKind, Solution, ViscousTerm, WallPressure, Walls};
+use crate::config::{Case, NoSlipModel, Solution, ViscousTerm, WallPressure, Walls};
 use crate::domain::Domain;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
@@ -155,10 +155,9 @@ fn layers(walls: &Walls, radius: f64, dx: f64) -> Option<usize> {
 
 /// Refuses a wall treatment that cannot serve a boundary, naming the key.
 fn check_treatment<const D: usize>(case: &Case, b: &Boundary<D>) -> Result<()> {
-    let moves_across = b.motion.is_some_and(|m| {
-        let v = m.velocity(0.0) + m.displacement(1.0);
-        b.solid() || b.planes().iter().any(|p| p.normal.dot(&v).abs() > 0.0)
-    });
+    let moves_across = b
+        .motion
+        .is_some_and(|m| b.solid() || b.planes().iter().any(|p| p.normal.dot(&m.direction()).abs() > 0.0));
     let refuse = |key: &str, value: &str, why: String| Err(Error::invalid(key, value, why));
     match treatment(case, &b.name)? {
         Walls::Mirror { .. } if b.solid() => refuse(
@@ -167,7 +166,7 @@ fn check_treatment<const D: usize>(case: &Case, b: &Boundary<D>) -> Result<()> {
             format!(
                 "mirror images serve the flat faces of a container; boundary {} is a solid {}: use fixed_particles or lennard_jones",
                 b.name,
-                shape_name(&b.shape)
+                b.shape.kind().name()
             ),
         ),
         Walls::Mirror { .. } | Walls::LennardJones { .. } if moves_across => refuse(
@@ -199,14 +198,6 @@ fn check_treatment<const D: usize>(case: &Case, b: &Boundary<D>) -> Result<()> {
             ),
         ),
         _ => Ok(()),
-    }
-}
-
-fn shape_name<const D: usize>(s: &Shape<D>) -> &'static str {
-    match s {
-        Shape::Box { .. } => ShapeKind::Box.name(),
-        Shape::Sphere { .. } => ShapeKind::Sphere.name(),
-        Shape::Cylinder { .. } => ShapeKind::Cylinder.name(),
     }
 }
 

@@ -31,6 +31,14 @@ impl<const D: usize> Motion<D> {
         }
     }
 
+    /// The direction the wall moves along (not normalised).
+    pub fn direction(&self) -> Vector<D> {
+        match *self {
+            Self::Oscillate { amplitude, .. } => amplitude,
+            Self::Translate { velocity } => velocity,
+        }
+    }
+
     /// ds/dt.
     pub fn velocity(&self, t: f64) -> Vector<D> {
         match *self {

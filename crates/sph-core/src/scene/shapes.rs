@@ -68,6 +68,15 @@ impl<const D: usize> Shape<D> {
         }
     }
 
+    /// Which shape it is.
+    pub fn kind(&self) -> ShapeKind {
+        match self {
+            Self::Box { .. } => ShapeKind::Box,
+            Self::Sphere { .. } => ShapeKind::Sphere,
+            Self::Cylinder { .. } => ShapeKind::Cylinder,
+        }
+    }
+
     /// The bounding box.
     pub fn bounds(&self) -> (Vector<D>, Vector<D>) {
         match *self {
