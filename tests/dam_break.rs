@@ -67,3 +67,52 @@ fn the_first_state_has_the_pressure_of_its_density() {
         assert_eq!(*p, eos.pressure(*rho), "ρ = {rho}");
     }
 }
+
+/// The largest ratio of a wall particle's pressure to the hydrostatic pressure of the fluid
+/// above it, ρ₀ |g| (η − y_w), η the highest fluid particle within 3Δx across of the wall
+/// particle's nearest fluid particle and the column taken no lower than one spacing, over the
+/// wall particles within 3Δx of the fluid (as `scripts/wall_pressure.py` measures it).
+fn worst_wall_pressure_ratio(f: &sph_core::Fields, dx: f64) -> f64 {
+    let at = |i: usize| [f.positions[2 * i], f.positions[2 * i + 1]];
+    let fluid: Vec<[f64; 2]> = (0..f.kind.len()).filter(|&i| f.kind[i] == 0).map(at).collect();
+    let mut worst: f64 = 0.0;
+    for w in (0..f.kind.len()).filter(|&i| f.kind[i] == 1) {
+        let x = at(w);
+        let r2 = |q: &[f64; 2]| (q[0] - x[0]).powi(2) + (q[1] - x[1]).powi(2);
+        let nearest = fluid.iter().min_by(|a, b| r2(a).total_cmp(&r2(b))).unwrap();
+        if r2(nearest) >= (3.0 * dx).powi(2) {
+            continue;
+        }
+        let eta = fluid
+            .iter()
+            .filter(|q| (q[0] - nearest[0]).abs() <= 3.0 * dx)
+            .map(|q| q[1])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let hydrostatic = 1000.0 * 9.81 * (eta - x[1]).max(dx);
+        worst = worst.max(f.pressure[w] / hydrostatic);
+    }
+    worst
+}
+
+#[test]
+fn extrapolated_wall_pressure_follows_the_fluid_above_it() {
+    // a/20 while the column collapses, before the front meets the far wall (t ≈ 0.17 s)
+    let worst = |pressure: &str| {
+        let case = case(
+            "dam_break.toml",
+            &[("particles.spacing", "0.0028575"), ("walls.pressure", pressure)],
+        );
+        let mut sim = AnySimulation::new(&case, "test").unwrap();
+        let mut worst: f64 = 0.0;
+        for t in [0.03, 0.06, 0.09, 0.12, 0.15] {
+            sim.run(t, None, |_| true);
+            worst = worst.max(worst_wall_pressure_ratio(&sim.fields(), 0.0028575));
+        }
+        assert_eq!(sim.summary().particles_lost, 0);
+        worst
+    };
+    let (smooth, spiky) = (worst("\"extrapolated\""), worst("\"continuity\""));
+    assert!(smooth <= 3.0, "extrapolated: p_w up to {smooth} × the hydrostatic pressure above");
+    // the measure sees the continuity equation's spikes
+    assert!(spiky > 5.0, "continuity: {spiky}");
+}

@@ -401,9 +401,8 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     };
     let grid = Grid::new(domain, radius, margin + dx);
     // Verlet lists where a particle's neighbours are the same particles from one evaluation to
-    // the next: mirror images are made anew at each, and the extrapolated wall pressure sweeps
-    // the grid itself
-    let neighbours = (mirrors.is_none() && extrapolated.is_none()).then(|| {
+    // the next: mirror images are made anew at each
+    let neighbours = mirrors.is_none().then(|| {
         let skin = NeighbourList::skin_for(&domain, radius, SKIN * radius);
         Box::new(NeighbourList::new(domain, radius, skin, margin + dx, n_fluid))
     });

@@ -827,7 +827,7 @@ impl<const D: usize> Simulation<D> {
             .as_deref()
             .map_or(Neighbours::Cells(&self.s.grid), Neighbours::Lists);
         if let Some(e) = &self.s.extrapolated {
-            e.apply(p, &self.s.grid, nf, nr, &eos, floor);
+            e.apply(p, neighbours, nf, nr, &eos, floor);
         }
         if let Some(q) = &self.s.quadratic_fit {
             q.apply(p, neighbours, nf);

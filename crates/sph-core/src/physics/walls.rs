@@ -6,6 +6,7 @@ use rayon::prelude::*;
 use super::Pair;
 use crate::domain::Domain;
 use crate::grid::Grid;
+use crate::neighbours::Neighbours;
 use crate::particles::{Kind, NO_PLANE, Particles, Vector};
 
 /// A flat wall: the points x with (x − point) · normal = 0, `normal` a unit vector into the
@@ -411,15 +412,23 @@ pub struct ExtrapolatedPressure<const D: usize, K> {
 
 impl<const D: usize, K: crate::kernel::Kernel> ExtrapolatedPressure<D, K> {
     /// Sets pressure and density of the wall particles `n_fluid..n_real` from the fluid
-    /// particles (whose pressures are already set); `grid` holds all particles.
-    pub fn apply(&self, particles: &mut Particles<D>, grid: &Grid<D>, n_fluid: usize, n_real: usize, eos: &super::eos::Tait, floor: f64) {
+    /// particles (whose pressures are already set).
+    pub fn apply(
+        &self,
+        particles: &mut Particles<D>,
+        neighbours: Neighbours<'_, D>,
+        n_fluid: usize,
+        n_real: usize,
+        eos: &super::eos::Tait,
+        floor: f64,
+    ) {
         let (pos, rho, kind, p) = (&particles.pos, &particles.rho, &particles.kind, &particles.p);
         let wall: Vec<f64> = (n_fluid..n_real)
             .into_par_iter()
             .with_min_len(256)
             .map(|w| {
                 let (mut sum_w, mut sum_p) = (0.0, 0.0);
-                grid.for_each_neighbour(&pos[w], pos, |f, d, r2| {
+                neighbours.for_each(w, pos, |f, d, r2| {
                     if kind[f] == Kind::Fluid {
                         let weight = self.kernel.w(r2.sqrt());
                         sum_w += weight;
