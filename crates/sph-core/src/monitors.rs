@@ -187,8 +187,9 @@ impl<const D: usize> Monitors<D> {
 }
 
 /// What may have gone wrong, from the step taken and the stability limits: each limit `dt`
-/// exceeds, or, within them all, a sound speed too low for the flow.
-pub fn hint(dt: f64, limits: &Limits, c0: f64) -> String {
+/// exceeds, or, within them all, a sound speed too low for the flow (for `monitor` Domain, a
+/// domain too small for it, or that).
+pub fn hint(dt: f64, limits: &Limits, c0: f64, monitor: Monitor) -> String {
     let exceeded: Vec<String> = [
         (limits.acoustic, "acoustic 0.25h/c₀"),
         (limits.viscous, "viscous 0.125h²/ν"),
@@ -201,9 +202,14 @@ pub fn hint(dt: f64, limits: &Limits, c0: f64) -> String {
     .collect();
     if exceeded.is_empty() {
         let (limit, name) = limits.min();
-        format!(
-            "dt {dt:.3e} s is within the stability limits (the smallest, {name}, is {limit:.3e} s): c₀ = {c0} m/s may be too low for this flow (fluid.sound_speed or fluid.max_speed)"
-        )
+        let low_c0 = format!("c₀ = {c0} m/s may be too low for this flow (fluid.sound_speed or fluid.max_speed)");
+        let cause = match monitor {
+            Monitor::Domain => format!(
+                "if the particle's speed is one the flow can reach, the domain is too small for it (domain.min, domain.max); else {low_c0}"
+            ),
+            _ => low_c0,
+        };
+        format!("dt {dt:.3e} s is within the stability limits (the smallest, {name}, is {limit:.3e} s): {cause}")
     } else {
         exceeded.join("; ")
     }
@@ -282,9 +288,14 @@ mod tests {
     #[test]
     fn the_hint_names_each_limit_exceeded() {
         let limits = Limits::new(0.01, 10.0, 1.0, 0.0, f64::INFINITY);
-        let h = hint(2.0 * limits.viscous, &limits, 10.0);
+        let h = hint(2.0 * limits.viscous, &limits, 10.0, Monitor::Density);
         assert!(h.contains("exceeds the viscous") && !h.contains("acoustic"), "{h}");
-        let h = hint(0.5 * limits.min().0, &limits, 10.0);
-        assert!(h.contains("within") && h.contains("c₀ = 10"), "{h}");
+        let h = hint(0.5 * limits.min().0, &limits, 10.0, Monitor::Density);
+        assert!(h.contains("within") && h.contains("c₀ = 10") && !h.contains("domain"), "{h}");
+        let h = hint(0.5 * limits.min().0, &limits, 10.0, Monitor::Domain);
+        assert!(
+            h.contains("domain is too small") && h.contains("domain.max") && h.contains("c₀ = 10"),
+            "{h}"
+        );
     }
 }

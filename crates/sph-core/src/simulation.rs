@@ -353,20 +353,21 @@ impl<const D: usize> Simulation<D> {
         self.last_dt = dt;
         self.dt_min = self.dt_min.min(dt);
         self.dt_max = self.dt_max.max(dt);
-        let (hint, steps, time) = (hint(dt, &self.limits(), self.s.eos.c0), self.steps, self.time);
-        let stop = |monitor: &str, problem: &str| {
-            format!("{monitor} monitor: {problem} at step {steps} (t = {time:.6e} s, dt = {dt:.3e} s); {hint}")
+        let (limits, c0, steps, time) = (self.limits(), self.s.eos.c0, self.steps, self.time);
+        let stop = |monitor: Monitor, problem: &str| {
+            let (name, hint) = (monitor.name(), hint(dt, &limits, c0, monitor));
+            format!("{name} monitor: {problem} at step {steps} (t = {time:.6e} s, dt = {dt:.3e} s); {hint}")
         };
         let mut diagnosis = None;
         let fault = self.non_finite();
         if let Some((monitor, problem)) = self.first_fault(fault) {
-            diagnosis = Some((monitor, stop(monitor.name(), &problem)));
+            diagnosis = Some((monitor, stop(monitor, &problem)));
         } else {
             let comm = subdomain::comm_of(&self.sub);
             let trips = self.s.monitors.check(&self.s.particles, self.own_fluid(), &mut self.peaks, comm);
             for trip in self.global_trips(trips) {
                 let text = stop(
-                    trip.monitor.name(),
+                    trip.monitor,
                     &format!(
                         "{} = {:.4e} exceeds monitors.{} = {}",
                         trip.what,
