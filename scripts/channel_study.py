@@ -6,7 +6,7 @@ cases/couette.toml and cases/poiseuille.toml and prints Markdown tables of l2_re
 reference time with particles, steps and wall time. Usage:
 
     scripts/channel_study.py [resolution|timestep|walls|all] [--case couette|poiseuille] [--to-steady] [--out DIR]
-    scripts/channel_study.py reynolds [--case ...] [--re 0.01 50] [--n 20 30 40 50 60 80]
+    scripts/channel_study.py reynolds [--case ...] [--re 0.01 50] [--n 20 30 40 50 60 80] [--set KEY=VALUE ...]
 
 `reynolds`: nu = 0.01 m^2/s, L = 1 m, U0 = Re nu / L (Poiseuille: F = 8 nu U0 / L^2), run to
 t = L^2/nu, with the observed order ln(e1/e2)/ln(n2/n1) between successive resolutions.
@@ -42,17 +42,17 @@ def table(title, rows):
         print("| " + " | ".join(cells) + " |")
 
 
-def reynolds(case, out, re_list, ns):
+def reynolds(case, out, re_list, ns, extra):
     nu = 0.01
     for re in re_list:
         u0 = re * nu
-        flow = [f"geometry.top_wall_velocity={u0!r}"] if case == "couette" else [f"forces.body=[{8 * nu * u0!r}, 0.0]"]
+        flow = [f"boundaries.upper_plate.motion={{ kind = 'translate', velocity = [{u0!r}, 0.0] }}"] if case == "couette" else [f"forces.body=[{8 * nu * u0!r}, 0.0]"]
         rows = []
         for n in ns:
-            sets = flow + [f"fluid.viscosity={nu!r}", f"fluid.max_speed={u0!r}", "time.t_end=100.0", "reference.times=[100.0]",
+            sets = flow + extra + [f"fluid.viscosity={nu!r}", f"fluid.max_speed={u0!r}", "time.t_end=100.0", "reference.times=[100.0]",
                            "averaging.t_start=100.0", f"particles.spacing={1.0 / n!r}", f"averaging.cell_size={1.0 / n!r}"]
             rows.append((n, run(case, out / f"{case}_re{re:g}_n{n}", sets)))
-        print(f"\n### {case}: Re = {re:g}, t = L^2/nu, fixed wall particles, predictor-corrector\n")
+        print(f"\n### {case}: Re = {re:g}, t = L^2/nu, {' '.join(extra) or 'the case as shipped'}\n")
         print("| L/dx | particles (fluid+wall) | steps | wall (s) | status | l2_rel | observed order |")
         print("|---|---|---|---|---|---|---|")
         prev = None
@@ -71,12 +71,13 @@ def main():
     p.add_argument("--to-steady", action="store_true", help="time-step and wall studies end at L^2/nu, not 1.5 L^2/nu")
     p.add_argument("--re", type=float, nargs="+", default=[0.01, 50.0], help="Reynolds numbers of the reynolds study")
     p.add_argument("--n", type=int, nargs="+", default=[20, 30, 40, 50, 60, 80], help="L/dx of the reynolds study")
+    p.add_argument("--set", action="append", default=[], help="KEY=VALUE for every run of the reynolds study (e.g. walls.model=\"mirror\")")
     a = p.parse_args()
     short = ["time.t_end=50.0", "reference.times=[2.5, 5.0, 15.0, 50.0]", "averaging.t_start=50.0"] if a.to_steady else []
     out = Path(a.out)
     for case in [a.case] if a.case else ["couette", "poiseuille"]:
         if a.study == "reynolds":
-            reynolds(case, out, a.re, a.n)
+            reynolds(case, out, a.re, a.n, a.set)
         if a.study in ("resolution", "all"):
             rows = []
             for n in [20, 30, 40, 50, 60]:
