@@ -115,9 +115,11 @@ pub struct Simulation<const D: usize> {
     earlier: Vec<Earlier<D>>,
     /// The pair loop's per-particle factors.
     scratch: Scratch,
+    /// The state at the start of the step (put back when a monitor stops the run).
     x0: Vec<Vector<D>>,
     v0: Vec<Vector<D>>,
     rho0: Vec<f64>,
+    /// A Runge-Kutta step's weighted sums of its stages' rates (empty with a multistep scheme).
     sum_x: Vec<Vector<D>>,
     sum_v: Vec<Vector<D>>,
     sum_rho: Vec<f64>,
@@ -200,9 +202,9 @@ impl<const D: usize> Simulation<D> {
             x0: Vec::new(),
             v0: Vec::new(),
             rho0: Vec::new(),
-            sum_x: vec![Vector::zeros(); n_real],
-            sum_v: vec![Vector::zeros(); n_fluid],
-            sum_rho: vec![0.0; n_real],
+            sum_x: Vec::new(),
+            sum_v: Vec::new(),
+            sum_rho: Vec::new(),
             interactions: 0,
             gathers: 0,
             max_accel,
@@ -698,9 +700,13 @@ impl<const D: usize> Simulation<D> {
     /// A Runge-Kutta step: the stages of the tableau, each from the one before.
     fn runge_kutta(&mut self, dt: f64) {
         let (nf, nr, nm) = (self.s.n_fluid, self.n_real, self.s.n_moving);
-        self.sum_x.iter_mut().for_each(|x| *x = Vector::zeros());
-        self.sum_v.iter_mut().for_each(|x| *x = Vector::zeros());
-        self.sum_rho.iter_mut().for_each(|x| *x = 0.0);
+        // sized here, so that a one-evaluation scheme holds none of them
+        self.sum_x.clear();
+        self.sum_x.resize(nr, Vector::zeros());
+        self.sum_v.clear();
+        self.sum_v.resize(nf, Vector::zeros());
+        self.sum_rho.clear();
+        self.sum_rho.resize(nr, 0.0);
         let tableau = self.s.tableau.clone();
         let stages = tableau.stages();
         for s in 0..stages {

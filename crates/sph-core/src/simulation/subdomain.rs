@@ -344,9 +344,6 @@ impl<const D: usize> Simulation<D> {
         self.earlier = earlier;
         self.drho.resize(nr, 0.0);
         self.acc.resize(nf, Vector::zeros());
-        self.sum_x.resize(nr, Vector::zeros());
-        self.sum_v.resize(nf, Vector::zeros());
-        self.sum_rho.resize(nr, 0.0);
         if let Some(lists) = &mut self.s.neighbours {
             lists.renumber(nf);
         }
