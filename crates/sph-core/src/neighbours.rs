@@ -110,7 +110,8 @@ impl<const D: usize> NeighbourList<D> {
     }
 
     /// Finds every particle's candidates within the support plus the skin, sorted by index,
-    /// into the chunks' buffers (no allocation once they have grown to the lists' size).
+    /// into the chunks' buffers (no allocation while the lists stay within 1/16 of their size
+    /// at the last build).
     fn build(&mut self, pos: &[Vector<D>]) {
         self.grid.build(pos);
         let grid = &self.grid;
@@ -125,6 +126,8 @@ impl<const D: usize> NeighbourList<D> {
                 chunk.above.clear();
                 chunk.entries.clear();
                 chunk.span = 0;
+                chunk.starts.reserve_exact(xs.len() + 1);
+                chunk.above.reserve_exact(xs.len());
                 chunk.starts.push(0);
                 for (i, x) in xs.iter().enumerate() {
                     let a = c * CHUNK + i;
@@ -146,6 +149,9 @@ impl<const D: usize> NeighbourList<D> {
                     chunk.above.push((start + below) as u32);
                     chunk.starts.push(chunk.entries.len() as u32);
                 }
+                // a buffer grown by doubling holds up to twice its entries: keep 1/16 over them
+                let entries = chunk.entries.len();
+                chunk.entries.shrink_to(entries + entries / 16);
             });
         self.built_at.clear();
         self.built_at.extend_from_slice(pos);
