@@ -62,6 +62,18 @@ impl<const D: usize> Particles<D> {
         self.plane.push(plane);
     }
 
+    /// Frees the arrays' room beyond their particles (grown by doubling, they may hold twice).
+    pub fn shrink_to_fit(&mut self) {
+        self.pos.shrink_to_fit();
+        self.vel.shrink_to_fit();
+        self.rho.shrink_to_fit();
+        self.p.shrink_to_fit();
+        self.mass.shrink_to_fit();
+        self.kind.shrink_to_fit();
+        self.plane.shrink_to_fit();
+        self.id.shrink_to_fit();
+    }
+
     /// Drops every particle from index `n` on.
     pub fn truncate(&mut self, n: usize) {
         self.pos.truncate(n);

@@ -290,6 +290,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         n_moving = list.iter().filter(|w| w.moves).count();
         particles.permute(n_fluid, &order.iter().map(|j| n_fluid + j).collect::<Vec<_>>());
     }
+    particles.shrink_to_fit();
     let WallPasses {
         mirrors,
         lennard_jones,
