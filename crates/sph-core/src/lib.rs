@@ -294,11 +294,18 @@ impl<const D: usize> View for Simulation<D> {
 
     fn fields(&self) -> Fields {
         let p = self.particles();
+        let order = self.creation_order();
+        let n = order.len();
         let mut f = Fields {
             dimension: D,
-            ..Fields::default()
+            positions: Vec::with_capacity(n * D),
+            velocities: Vec::with_capacity(n * D),
+            density: Vec::with_capacity(n),
+            pressure: Vec::with_capacity(n),
+            mass: Vec::with_capacity(n),
+            kind: Vec::with_capacity(n),
         };
-        for i in self.creation_order() {
+        for i in order {
             f.positions.extend(p.pos[i].iter());
             f.velocities.extend(p.vel[i].iter());
             f.density.push(p.rho[i]);

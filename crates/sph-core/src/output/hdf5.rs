@@ -121,6 +121,12 @@ impl From<Vec<f64>> for Values<'static> {
     }
 }
 
+impl<'a> From<&'a [f64]> for Values<'a> {
+    fn from(v: &'a [f64]) -> Self {
+        Self::F64(v.into())
+    }
+}
+
 impl<'a> From<&'a [u8]> for Values<'a> {
     fn from(v: &'a [u8]) -> Self {
         Self::U8(v.into())

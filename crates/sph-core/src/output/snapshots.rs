@@ -22,6 +22,53 @@ const VELOCITY: [&str; 3] = ["vx", "vy", "vz"];
 /// The cell datasets of the background grid beside the velocity components.
 const CELL_SCALARS: [&str; 3] = ["rho", "p", "count"];
 
+/// A dataset of a snapshot.
+#[derive(Clone, Copy, Debug)]
+enum Column {
+    /// A component of the positions (z = 0 in 2D).
+    Position(usize),
+    Velocity(usize),
+    Rho,
+    P,
+    Mass,
+    Kind,
+}
+
+impl Column {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Position(k) => AXES[k],
+            Self::Velocity(k) => VELOCITY[k],
+            Self::Rho => "rho",
+            Self::P => "p",
+            Self::Mass => "mass",
+            Self::Kind => "kind",
+        }
+    }
+
+    fn number(self) -> Number {
+        match self {
+            Self::Kind => Number::U8,
+            _ => Number::F64,
+        }
+    }
+
+    /// Its values in `f`: a component copied out of the rows, a scalar field borrowed.
+    fn values(self, f: &Fields) -> Values<'_> {
+        let d = f.dimension;
+        let component = |flat: &[f64], k: usize| flat.iter().skip(k).step_by(d).copied().collect::<Vec<_>>();
+        match self {
+            Self::Position(k) if k >= d => vec![0.0; f.density.len()].into(),
+            Self::Position(k) => component(&f.positions, k).into(),
+            Self::Velocity(k) => component(&f.velocities, k).into(),
+            Self::Rho => f.density[..].into(),
+            Self::P => f.pressure[..].into(),
+            Self::Mass => f.mass[..].into(),
+            Self::Kind => f.kind[..].into(),
+        }
+    }
+}
+
 /// A snapshot series being written.
 pub struct Snapshots {
     file: Writer,
@@ -154,19 +201,20 @@ impl Snapshots {
         self.write_xmf(Some((&shape, &groups)))
     }
 
+    /// Writes step `f` as `Step#N`, one dataset at a time (each made from `f` as it is written,
+    /// so that no more than one copy of a field is held beside `f`).
     fn write_step(&mut self, time: f64, steps: u64, f: &Fields) -> Result<()> {
         let name = format!("Step#{}", self.written.len());
-        let (columns, kind) = self.columns(f);
-        let mut datasets: Vec<_> = columns.into_iter().map(|(n, v)| (n, Array::list(v))).collect();
-        if kind {
-            datasets.push(("kind", Array::list(&f.kind[..])));
+        let mut links = Vec::new();
+        for column in self.columns(f.dimension) {
+            links.push((column.name(), self.file.array(&Array::list(column.values(f)))?));
         }
         let group = Group {
             attributes: vec![("TimeValue", Array::scalar(vec![time])), ("steps", Array::scalar(vec![steps]))],
-            datasets,
-            groups: Vec::new(),
+            ..Group::default()
         };
-        self.file.add(&name, &group)?;
+        let address = self.file.object(&group, &links)?;
+        self.file.link(&name, address);
         self.add_xdmf_arrays(&name, f)?;
         self.file.commit()?;
         self.written.push((time, steps));
@@ -186,17 +234,12 @@ impl Snapshots {
         if self.fields.contains(&SnapshotField::Velocity) {
             arrays.push((xdmf::VELOCITY, &f.velocities));
         }
-        let datasets = arrays
-            .into_iter()
-            .map(|(field, flat)| (field, Array::shaped(vec![n, 3], xdmf::rows_of_three(flat, f.dimension))))
-            .collect();
-        let step = self.file.object(
-            &Group {
-                datasets,
-                ..Group::default()
-            },
-            &[],
-        )?;
+        let mut links = Vec::new();
+        for (field, flat) in arrays {
+            let rows = Array::shaped(vec![n, 3], xdmf::rows_of_three(flat, f.dimension));
+            links.push((field, self.file.array(&rows)?));
+        }
+        let step = self.file.object(&Group::default(), &links)?;
         self.xdmf.push((name.into(), step));
         self.link_xdmf()
     }
@@ -212,36 +255,29 @@ impl Snapshots {
         Ok(())
     }
 
-    /// The f64 datasets of a snapshot of `f`, as `output.fields` asks, and whether it has `kind`.
-    fn columns(&self, f: &Fields) -> (Vec<(&'static str, Vec<f64>)>, bool) {
-        let d = f.dimension;
-        let components = |names: &[&'static str], flat: &[f64]| -> Vec<(&'static str, Vec<f64>)> {
-            (0..d)
-                .map(|k| (names[k], flat.iter().skip(k).step_by(d).copied().collect()))
-                .collect()
-        };
-        let mut columns = components(&AXES, &f.positions);
-        if d == 2 {
-            columns.push(("z", vec![0.0; f.density.len()]));
-        }
-        let mut kind = false;
+    /// The datasets of a snapshot in `dimension` dimensions, as `output.fields` asks: the
+    /// positions' components, the f64 fields in the order given, then `kind`.
+    fn columns(&self, dimension: usize) -> Vec<Column> {
+        let mut columns: Vec<Column> = (0..3).map(Column::Position).collect();
         for field in &self.fields {
             match field {
-                SnapshotField::Velocity => columns.extend(components(&VELOCITY, &f.velocities)),
-                SnapshotField::Rho => columns.push(("rho", f.density.clone())),
-                SnapshotField::P => columns.push(("p", f.pressure.clone())),
-                SnapshotField::Mass => columns.push(("mass", f.mass.clone())),
-                SnapshotField::Kind => kind = true,
+                SnapshotField::Velocity => columns.extend((0..dimension).map(Column::Velocity)),
+                SnapshotField::Rho => columns.push(Column::Rho),
+                SnapshotField::P => columns.push(Column::P),
+                SnapshotField::Mass => columns.push(Column::Mass),
+                SnapshotField::Kind => {}
             }
         }
-        (columns, kind)
+        if self.fields.contains(&SnapshotField::Kind) {
+            columns.push(Column::Kind);
+        }
+        columns
     }
 
     /// Records the datasets a step of `f` has beside the positions, for the XDMF file.
     fn layout(&mut self, f: &Fields) {
-        let (columns, kind) = self.columns(f);
-        let f64s = columns.iter().filter(|c| !AXES.contains(&c.0)).map(|c| (c.0, Number::F64));
-        self.datasets = f64s.chain(kind.then_some(("kind", Number::U8))).collect();
+        let beside = self.columns(f.dimension).into_iter().filter(|c| !matches!(c, Column::Position(_)));
+        self.datasets = beside.map(|c| (c.name(), c.number())).collect();
         self.particles = f.density.len();
     }
 
