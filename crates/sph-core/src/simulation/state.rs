@@ -16,6 +16,13 @@ fn misfit(what: impl std::fmt::Display) -> Error {
     Error::Checkpoint(format!("the checkpoint does not fit the scene: {what}"))
 }
 
+/// The components of `v`, row by row, in a vector of exactly their size.
+fn flatten<const D: usize>(v: &[Vector<D>]) -> Vec<f64> {
+    let mut flat = Vec::with_capacity(v.len() * D);
+    flat.extend(v.iter().flat_map(|x| x.iter().copied()));
+    flat
+}
+
 impl<const D: usize> Simulation<D> {
     /// The state now, of a run of the case whose [`crate::checkpoint::case_text`] is `case`.
     /// Collective where the run is split among processes: each gets the whole state.
@@ -28,7 +35,7 @@ impl<const D: usize> Simulation<D> {
 
     /// The checkpoint with the particles `..n` of `p` and the `earlier` steps' rates.
     pub(super) fn checkpoint_of(&self, case: &str, p: &Particles<D>, n: usize, earlier: &[Earlier<D>]) -> Checkpoint {
-        let flat = |v: &[Vector<D>]| v[..n].iter().flat_map(|x| x.iter().copied()).collect();
+        let flat = |v: &[Vector<D>]| flatten(&v[..n]);
         Checkpoint {
             case: case.to_string(),
             dimension: D,
@@ -66,10 +73,7 @@ impl<const D: usize> Simulation<D> {
             probes: self.s.probes.series().into_iter().cloned().collect(),
             decay: self.decay,
             initial_energy: self.s.monitors.energy.as_ref().map(|e| e.initial),
-            earlier_rates: earlier
-                .iter()
-                .map(|e| (e.dt, e.drho.clone(), e.acc.iter().flat_map(|a| a.iter().copied()).collect()))
-                .collect(),
+            earlier_rates: earlier.iter().map(|e| (e.dt, e.drho.clone(), flatten(&e.acc))).collect(),
         }
     }
 
