@@ -137,6 +137,27 @@ fn block_size(n_fluid: usize) -> usize {
 const MIN_BLOCK: usize = 1024;
 /// 131 blocks, 65 or 66 units per phase, at 10⁶ fluid particles.
 const MAX_BLOCK: usize = 7680;
+/// The fewest blocks of a symmetric sum with blocks widened for far-reaching pairs (four
+/// units per phase); with fewer, the fluid gathers.
+const MIN_WIDE_BLOCKS: usize = 8;
+
+/// The block size of the symmetric sum over `lists` at `pos`: [`block_size`], or where pairs
+/// reach that far in index (a 3D lattice, whose neighbours lie a plane of cells apart), the
+/// next power of two beyond the farthest, unless that leaves fewer than [`MIN_WIDE_BLOCKS`]
+/// blocks (`None`: the gather). It depends on the positions only, not on when the lists were
+/// built, so a resumed run sums in the same order.
+fn pair_block<const D: usize>(lists: &NeighbourList<D>, pos: &[Vector<D>], n_fluid: usize) -> Option<usize> {
+    let block = block_size(n_fluid);
+    if lists.span() < block {
+        return Some(block);
+    }
+    let span = lists.pair_span(pos);
+    if span < block {
+        return Some(block);
+    }
+    let wide = (span + 1).next_power_of_two();
+    (n_fluid.div_ceil(wide) >= MIN_WIDE_BLOCKS).then_some(wide)
+}
 
 impl<const D: usize, K, V, F, N> Rates<D> for PairRates<K, V, F, N>
 where
@@ -164,13 +185,14 @@ where
         let f = Fields::new(particles, scratch);
         let (drho_fluid, drho_wall) = drho.split_at_mut(n_fluid);
         let acc = &mut acc[..n_fluid];
-        let block = block_size(n_fluid);
-        let (fluid, gathered) = match neighbours {
-            // pairs reaching a block or further would write outside the two blocks of a unit
-            Neighbours::Lists(lists) if lists.span() < block || lists.pair_span(f.pos) < block => {
-                (self.fluid_pairs(&f, lists, block, drho_fluid, acc), false)
-            }
-            _ => (self.fluid_rows(&f, neighbours, drho_fluid, acc), true),
+        // pairs reaching a block or further would write outside the two blocks of a unit
+        let pairs = match neighbours {
+            Neighbours::Lists(lists) => pair_block(lists, f.pos, n_fluid).map(|block| (lists, block)),
+            Neighbours::Cells(_) => None,
+        };
+        let (fluid, gathered) = match pairs {
+            Some((lists, block)) => (self.fluid_pairs(&f, lists, block, drho_fluid, acc), false),
+            None => (self.fluid_rows(&f, neighbours, drho_fluid, acc), true),
         };
         Evaluation {
             interactions: fluid + self.wall_rows(&f, neighbours, n_fluid, drho_wall),
@@ -248,7 +270,7 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
     /// a < b, of a block are evaluated in increasing a, then b, and no pair spans a block, so a
     /// block writes only into itself and the next. Blocks 0, 2, 4, … run in parallel, then
     /// blocks 1, 3, 5, …: each particle's sums are taken in an order fixed by `block`, which
-    /// depends only on the number of fluid particles.
+    /// depends only on the state ([`pair_block`]).
     fn fluid_pairs<const D: usize>(
         &self,
         f: &Fields<'_, D>,
@@ -355,14 +377,19 @@ mod tests {
     /// few rows of each other in index; with `split_rows`, the even rows first, then the odd
     /// ones) over three rows of wall particles, with varied fields.
     fn scene(side: usize, split_rows: bool) -> (Particles<2>, usize, Domain<2>) {
+        lattice(side, side, split_rows)
+    }
+
+    /// As [`scene`], `rows` rows of `width` particles.
+    fn lattice(width: usize, rows: usize, split_rows: bool) -> (Particles<2>, usize, Domain<2>) {
         let mut s: u64 = 42;
         let mut next = || {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let mut fluid = Vec::new();
-        for j in 0..side {
-            for i in 0..side {
+        for j in 0..rows {
+            for i in 0..width {
                 let x = Vector::<2>::new((i as f64 + 0.5 + 0.3 * next()) * DX, (j as f64 + 0.5 + 0.3 * next()) * DX);
                 let v = Vector::<2>::new((7.0 * x[1]).sin() + 0.1 * next(), 0.3 * (5.0 * x[0]).cos());
                 fluid.push((j % 2 == 1 && split_rows, x, v, 1000.0 + 5.0 * next()));
@@ -375,16 +402,15 @@ mod tests {
         }
         let n_fluid = p.len();
         for j in 0..3 {
-            for i in 0..side {
+            for i in 0..width {
                 let x = Vector::<2>::new((i as f64 + 0.5) * DX, -(j as f64 + 0.5) * DX);
                 p.push(Kind::Wall, x, Vector::zeros(), 1000.0 + 2.0 * next(), 1000.0 * DX * DX, 0);
             }
         }
         p.p = p.rho.iter().map(|r| 400.0 * (r - 1000.0) + 50.0).collect();
-        let length = side as f64 * DX;
         let domain = Domain {
             lo: Vector::<2>::zeros(),
-            hi: Vector::<2>::new(length, length),
+            hi: Vector::<2>::new(width as f64 * DX, rows as f64 * DX),
             periodic: [false; 2],
         };
         (p, n_fluid, domain)
@@ -465,6 +491,18 @@ mod tests {
     }
 
     #[test]
+    fn pairs_reaching_past_a_block_widen_it() {
+        // 60 000 fluid particles in rows of 1500: pairs reach about three rows, past the blocks
+        // of 3750, within the widened ones of 8192 (8 blocks)
+        let (p, n_fluid, domain) = lattice(1500, 40, false);
+        let reach = reach(&p, n_fluid, domain);
+        assert!(reach > 1.0 && reach < 2.0, "{reach}");
+        let [lists, cells] = both(&p, n_fluid, domain);
+        assert!(!lists.2.gathered);
+        assert_close(&lists, &cells);
+    }
+
+    #[test]
     fn blocks_grow_in_number_with_the_particles() {
         assert_eq!(block_size(10_000), MIN_BLOCK);
         assert_eq!(block_size(100_000), 6250);
@@ -474,9 +512,9 @@ mod tests {
 
     #[test]
     fn pairs_evaluated_once_give_the_same_bits_on_any_thread_count() {
-        // 10 blocks of the smallest size, and 21 of the largest
-        for side in [100, 400] {
-            let (p, n_fluid, domain) = scene(side, false);
+        // 10 blocks of the smallest size, 21 of the largest, and 8 widened ones
+        for (width, rows) in [(100, 100), (400, 400), (1500, 40)] {
+            let (p, n_fluid, domain) = lattice(width, rows, false);
             let run = |threads: usize| {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
                 pool.install(|| both(&p, n_fluid, domain)[0].clone())
