@@ -185,6 +185,11 @@ impl AnySimulation {
         both!(self, s => s.summary())
     }
 
+    /// The numbers of fluid and wall particles (those of [`Self::fields`]).
+    pub fn counts(&self) -> report::Counts {
+        both!(self, s => s.counts())
+    }
+
     pub fn profiles(&self) -> &[report::Profile] {
         both!(self, s => s.profiles())
     }

@@ -97,7 +97,6 @@ impl Snapshots {
         let path = dir.join("snapshots.h5");
         let file = Writer::create(&path, &[("case", Array::scalar(Values::Text(case_text.into())))])?;
         let mut s = Self::series(file, path, output, sim);
-        s.layout(&sim.fields());
         if s.interval.is_some() {
             s.write_step(sim.time(), sim.steps(), &sim.fields())?;
         }
@@ -146,14 +145,15 @@ impl Snapshots {
         s.file.remove("probes");
         s.link_xdmf()?;
         s.file.commit()?;
-        s.layout(&sim.fields());
         s.write_xmf(None)?;
         Ok(Some(s))
     }
 
-    /// An empty series in `file`.
+    /// An empty series in `file`, with the datasets a step has beside the positions (for the
+    /// XDMF file).
     fn series(file: Writer, path: PathBuf, output: &Output, sim: &AnySimulation) -> Self {
-        Self {
+        let counts = sim.counts();
+        let mut s = Self {
             file,
             path,
             interval: output.snapshot_interval,
@@ -162,9 +162,12 @@ impl Snapshots {
             written: Vec::new(),
             datasets: Vec::new(),
             xdmf: Vec::new(),
-            particles: 0,
+            particles: counts.fluid + counts.wall,
             dimension: sim.dimension(),
-        }
+        };
+        let beside = s.columns(s.dimension).into_iter().filter(|c| !matches!(c, Column::Position(_)));
+        s.datasets = beside.map(|c| (c.name(), c.number())).collect();
+        s
     }
 
     /// The next snapshot is due at the first multiple of the interval after `time`.
@@ -272,13 +275,6 @@ impl Snapshots {
             columns.push(Column::Kind);
         }
         columns
-    }
-
-    /// Records the datasets a step of `f` has beside the positions, for the XDMF file.
-    fn layout(&mut self, f: &Fields) {
-        let beside = self.columns(f.dimension).into_iter().filter(|c| !matches!(c, Column::Position(_)));
-        self.datasets = beside.map(|c| (c.name(), c.number())).collect();
-        self.particles = f.density.len();
     }
 
     /// Writes `snapshots.xmf` through a temporary file renamed over it.
