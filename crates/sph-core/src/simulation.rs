@@ -626,9 +626,7 @@ impl<const D: usize> Simulation<D> {
         } else {
             self.runge_kutta(dt);
         }
-        if self.s.shifting.is_some() {
-            self.shift(dt);
-        }
+        self.shift(dt);
         // the adaptive step's force limit, and the hint of a diagnosis with a fixed one
         let body = self.s.body.map_or(0.0, |b| b.norm());
         let local = self.acc[..self.own_fluid()]
@@ -784,7 +782,7 @@ impl<const D: usize> Simulation<D> {
             .for_each(|((r, r0), s)| *r = r0 + s * dt);
     }
 
-    /// Moves the fluid particles by the shifting pass's δr for a step of `dt`.
+    /// Moves the fluid particles by the shifting pass's δr for a step of `dt` (none without the pass).
     fn shift(&mut self, dt: f64) {
         if self.s.shifting.is_none() {
             return;
