@@ -202,8 +202,8 @@ fn main() -> ExitCode {
     let universe = mpi::initialize();
     let result = match cli.command {
         Command::Run(args) => run_split(args),
-        Command::Convergence(args) => in_pool(|| convergence::run(args)).map(study_exit),
-        Command::Stability(args) => in_pool(|| stability::run(args)).map(study_exit),
+        Command::Convergence(args) => sph_core::pool::in_pool(|| convergence::run(args)).map(study_exit),
+        Command::Stability(args) => sph_core::pool::in_pool(|| stability::run(args)).map(study_exit),
     };
     let code = match result {
         Ok(code) => code,
@@ -215,17 +215,6 @@ fn main() -> ExitCode {
     #[cfg(feature = "mpi")]
     drop(universe);
     code
-}
-
-/// Runs `f` on a thread of a rayon pool (of `RAYON_NUM_THREADS` threads, else one a core), so
-/// that each parallel loop of a step starts inside the pool: started from outside, the calling
-/// thread wakes a pool thread and sleeps until it is done, two context switches per loop (a
-/// tenth of a small case's time on one thread). Without a pool, `f` runs here.
-fn in_pool<T: Send>(f: impl FnOnce() -> T + Send) -> T {
-    match rayon::ThreadPoolBuilder::new().build() {
-        Ok(pool) => pool.install(f),
-        Err(_) => f(),
-    }
 }
 
 /// `sph run`, split among the processes of an MPI job where it runs in one of more than one.
@@ -240,5 +229,5 @@ fn run_split(args: RunArgs) -> Result<ExitCode> {
             result => result,
         };
     }
-    in_pool(|| run(args))
+    sph_core::pool::in_pool(|| run(args))
 }

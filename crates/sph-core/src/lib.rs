@@ -60,6 +60,7 @@ pub mod neighbours;
 pub mod output;
 pub mod particles;
 pub mod physics;
+pub mod pool;
 pub mod probes;
 pub mod reference;
 pub mod report;

@@ -1,7 +1,6 @@
 //! `Simulation`: a case's scene, stepped from Python, its fields as numpy arrays.
 
 use std::path::PathBuf;
-use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods, PyUntypedArrayMethods};
@@ -19,14 +18,6 @@ use crate::overrides::toml_pairs;
 
 /// The solver runs without the GIL for about this long between checks for signals (Ctrl-C).
 const CHUNK: Duration = Duration::from_millis(100);
-
-/// The rayon pool the steps run in (of `RAYON_NUM_THREADS` threads, else one a core), made at
-/// the first run: a step's parallel loops started from a thread outside a pool wake a pool
-/// thread and wait for it at each loop (see the `sph` command's `in_pool`).
-fn pool() -> Option<&'static rayon::ThreadPool> {
-    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
-    POOL.get_or_init(|| rayon::ThreadPoolBuilder::new().build().ok()).as_ref()
-}
 
 /// A simulation of a case: build it with Simulation.from_file or Simulation.from_toml, advance
 /// it with step or run, read its particle fields (numpy arrays, copies of the state), the
@@ -337,7 +328,7 @@ impl Simulation {
             let mut failure = None;
             let chunk = py.detach(|| {
                 let start = Instant::now();
-                let mut steps = || {
+                sph_core::pool::in_pool(|| {
                     sim.run(until, left, |view| {
                         if let Some(Err(e)) = recording.as_mut().map(|r| r.observe(view)) {
                             failure = Some(e);
@@ -345,11 +336,7 @@ impl Simulation {
                         }
                         start.elapsed() < CHUNK
                     })
-                };
-                match pool() {
-                    Some(pool) => pool.install(steps),
-                    None => steps(),
-                }
+                })
             });
             taken += chunk;
             if let Some(e) = failure {
