@@ -233,6 +233,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         !decomposition::any(&World, stop)
     });
     let state = sim.checkpoint(&text);
+    let shares = sim.decomposition();
     let Some(mut r) = root_part else {
         return Ok(crate::ending(&args.case, sim.diagnosis(), signals.stopped(), false));
     };
@@ -243,6 +244,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         return Err(e);
     }
     let mut summary = r.whole.summary();
+    summary.decomposition = shares;
     let stopped = signals.stopped();
     if let Some(s) = stopped {
         summary.status = s.status();

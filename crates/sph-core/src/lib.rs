@@ -156,6 +156,11 @@ impl AnySimulation {
         both!(self, s => s.distribute(comm))
     }
 
+    /// Each process's share of a split run (collective), `None` without a split.
+    pub fn decomposition(&self) -> Option<report::Decomposition> {
+        both!(self, s => s.decomposition())
+    }
+
     /// Why the run stopped, if it went unstable.
     pub fn diagnosis(&self) -> Option<&str> {
         both!(self, s => s.diagnosis())

@@ -44,8 +44,12 @@ pub struct NeighbourList<const D: usize> {
     half_skin2: f64,
     /// Particle a's list is row a % CHUNK of chunk a / CHUNK.
     chunks: Vec<Chunk>,
-    /// Particles from this index on are left out of [`Self::span`].
+    /// The particles below this index (the fluid, or a split run's own fluid) take each pair
+    /// among them once in the pair loop; [`Self::span`] looks at them only.
     split: usize,
+    /// The particles from this index on are walls, whose lists hold fluid particles only:
+    /// nothing reads a wall particle's wall neighbours.
+    fluid: usize,
     /// The positions at the last build (empty before the first, or after [`Self::invalidate`]).
     built_at: Vec<Vector<D>>,
     builds: u64,
@@ -53,15 +57,16 @@ pub struct NeighbourList<const D: usize> {
 
 impl<const D: usize> NeighbourList<D> {
     /// Lists for neighbours within `radius` with a `skin`, over `domain` widened by `margin`
-    /// along its non-periodic axes. Periodic axes must be at least 2 (radius + skin) long.
-    /// [`Self::span`] looks at the particles below `split` only.
-    pub fn new(domain: Domain<D>, radius: f64, skin: f64, margin: f64, split: usize) -> Self {
+    /// along its non-periodic axes, of `fluid` fluid particles followed by walls. Periodic
+    /// axes must be at least 2 (radius + skin) long.
+    pub fn new(domain: Domain<D>, radius: f64, skin: f64, margin: f64, fluid: usize) -> Self {
         Self {
             grid: Grid::new(domain, radius + skin, margin),
             radius2: radius * radius,
             half_skin2: 0.25 * skin * skin,
             chunks: Vec::new(),
-            split,
+            split: fluid,
+            fluid,
             built_at: Vec::new(),
             builds: 0,
         }
@@ -82,11 +87,16 @@ impl<const D: usize> NeighbourList<D> {
         self.built_at.clear();
     }
 
-    /// Forgets the lists after the particles are replaced, `split` the new
-    /// [`Self::span`] bound: the next update rebuilds them.
-    pub fn renumber(&mut self, split: usize) {
-        self.split = split;
+    /// Forgets the lists after the particles are replaced by `fluid` fluid particles (the
+    /// first `split` of them taking their pairs once) and walls: the next update rebuilds them.
+    pub fn renumber(&mut self, split: usize, fluid: usize) {
+        (self.split, self.fluid) = (split, fluid);
         self.invalidate();
+    }
+
+    /// The particles below this index take each pair among them once.
+    pub fn split(&self) -> usize {
+        self.split
     }
 
     /// How many times the lists have been built.
@@ -115,7 +125,7 @@ impl<const D: usize> NeighbourList<D> {
     fn build(&mut self, pos: &[Vector<D>]) {
         self.grid.build(pos);
         let grid = &self.grid;
-        let split = self.split;
+        let (split, fluid) = (self.split, self.fluid);
         self.chunks.resize_with(pos.len().div_ceil(CHUNK), Chunk::default);
         self.chunks
             .par_iter_mut()
@@ -132,8 +142,10 @@ impl<const D: usize> NeighbourList<D> {
                 for (i, x) in xs.iter().enumerate() {
                     let a = c * CHUNK + i;
                     let start = chunk.entries.len();
+                    // a wall particle lists the fluid only
+                    let below = if a < fluid { pos.len() } else { fluid };
                     grid.for_each_neighbour(x, pos, |b, _, _| {
-                        if b != a {
+                        if b != a && b < below {
                             chunk.entries.push(b as u32);
                         }
                     });
@@ -254,12 +266,14 @@ mod tests {
         v
     }
 
-    /// The lists find what a fresh grid sweep finds, in increasing index, while the particles
-    /// drift by up to half the skin, and are rebuilt only once a particle has moved further.
+    /// The lists find what a fresh grid sweep finds, in increasing index (the last quarter of
+    /// the particles, walls, only their fluid neighbours), while the particles drift by up to
+    /// half the skin, and are rebuilt only once a particle has moved further.
     fn check<const D: usize>(domain: Domain<D>, radius: f64, skin: f64, n: usize) {
         let mut pos = scatter(n, &domain, 0.0, 7);
         let drift = scatter(n, &domain, 0.0, 99);
-        let mut lists = NeighbourList::new(domain, radius, skin, radius, n);
+        let fluid = n - n / 4;
+        let mut lists = NeighbourList::new(domain, radius, skin, radius, fluid);
         let mut grid = Grid::new(domain, radius, radius);
         let x0 = pos.clone();
         for step in 0..6 {
@@ -278,6 +292,9 @@ mod tests {
             for a in 0..n {
                 let mut want = found(Neighbours::Cells(&grid), a, &pos);
                 want.sort_by_key(|&(b, _)| b);
+                if a >= fluid {
+                    want.retain(|&(b, _)| b < fluid);
+                }
                 let got = found(Neighbours::Lists(&lists), a, &pos);
                 assert_eq!(got.len(), want.len(), "step {step}, particle {a}");
                 for ((b, d), (c, e)) in got.iter().zip(&want) {

@@ -203,6 +203,23 @@ pub struct Summary {
     /// 16 hex digits: FNV-1a (64 bit) of the final positions, velocities and densities of the
     /// fluid and wall particles in creation order ([`crate::Simulation::state_checksum`]).
     pub state_checksum: String,
+    /// How a run split among processes shared its particles (absent without a split).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decomposition: Option<Decomposition>,
+}
+
+/// A split run's shares, each process's in rank order ([`crate::decomposition`]).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Decomposition {
+    pub processes: usize,
+    /// Each process's own fluid and wall particles at the end.
+    pub own: Vec<usize>,
+    /// Each process's halo (copies of other processes' particles) at the end.
+    pub halo: Vec<usize>,
+    /// Each process's wall seconds in the exchanges: sending and receiving the halo before an
+    /// evaluation, and migrating particles and building the halo anew, waits for the other
+    /// processes included.
+    pub exchange_seconds: Vec<f64>,
 }
 
 /// At most this many wall crossings are recorded.

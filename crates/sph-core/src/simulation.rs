@@ -172,6 +172,9 @@ pub(crate) struct Earlier<const D: usize> {
     pub acc: Vec<Vector<D>>,
 }
 
+/// The most earlier steps whose rates a multistep scheme keeps (Adams-Bashforth 3 uses two).
+const EARLIER: usize = 2;
+
 /// Per-particle updates are split into rayon tasks of at least this many particles: they are
 /// cheap, and smaller tasks cost more to schedule than to run.
 const MIN_LEN: usize = 8192;
@@ -637,7 +640,7 @@ impl<const D: usize> Simulation<D> {
         self.max_accel = decomposition::max(subdomain::comm_of(&self.sub), local);
         if self.s.tableau.multistep {
             // the oldest entry's buffers take the newest rates
-            if self.earlier.len() < 2 {
+            if self.earlier.len() < EARLIER {
                 self.earlier.push(Earlier::default());
             }
             self.earlier.rotate_right(1);
@@ -969,6 +972,7 @@ impl<const D: usize> Simulation<D> {
                 .zip(self.decay_rate())
                 .map(|(r, rate)| (rate - r.decay_rate()).abs() / r.decay_rate().abs()),
             state_checksum: format!("{:016x}", self.state_checksum()),
+            decomposition: None,
         }
     }
 

@@ -186,13 +186,16 @@ where
         let (drho_fluid, drho_wall) = drho.split_at_mut(n_fluid);
         let acc = &mut acc[..n_fluid];
         // pairs reaching a block or further would write outside the two blocks of a unit
-        let pairs = match neighbours {
-            Neighbours::Lists(lists) => pair_block(lists, f.pos, n_fluid).map(|block| (lists, block)),
-            Neighbours::Cells(_) => None,
+        let (pairs, n_own) = match neighbours {
+            Neighbours::Lists(lists) => {
+                let n_own = lists.split().min(n_fluid);
+                (pair_block(lists, f.pos, n_own).map(|block| (lists, block)), n_own)
+            }
+            Neighbours::Cells(_) => (None, n_fluid),
         };
         let (fluid, gathered) = match pairs {
-            Some((lists, block)) => (self.fluid_pairs(&f, lists, block, drho_fluid, acc), false),
-            None => (self.fluid_rows(&f, neighbours, drho_fluid, acc), true),
+            Some((lists, block)) => (self.fluid_pairs(&f, lists, block, n_own, drho_fluid, acc), false),
+            None => (self.fluid_rows(&f, neighbours, n_own, drho_fluid, acc), true),
         };
         Evaluation {
             interactions: fluid + self.wall_rows(&f, neighbours, n_fluid, drho_wall),
@@ -236,15 +239,26 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
         (pair.b.m * (c + pair.b.inv_rho * d), k * pair.b.m)
     }
 
-    /// Each fluid particle gathers from all its neighbours.
-    fn fluid_rows<const D: usize>(&self, f: &Fields<'_, D>, neighbours: Neighbours<'_, D>, drho: &mut [f64], acc: &mut [Vector<D>]) -> u64
+    /// Each of the first `n_own` fluid particles gathers from all its neighbours; the rest (a
+    /// split run's halo, whose rates are their owners') get none.
+    fn fluid_rows<const D: usize>(
+        &self,
+        f: &Fields<'_, D>,
+        neighbours: Neighbours<'_, D>,
+        n_own: usize,
+        drho: &mut [f64],
+        acc: &mut [Vector<D>],
+    ) -> u64
     where
         V: Viscosity<D>,
         F: DensityDiffusion<D>,
         N: NoSlip<D>,
     {
-        drho.par_iter_mut()
-            .zip(acc.par_iter_mut())
+        drho[n_own..].iter_mut().for_each(|d| *d = 0.0);
+        acc[n_own..].iter_mut().for_each(|a| *a = Vector::zeros());
+        drho[..n_own]
+            .par_iter_mut()
+            .zip(&mut acc[..n_own])
             .enumerate()
             .with_min_len(256)
             .map(|(a, (dr, ac))| {
@@ -264,9 +278,10 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
             .sum()
     }
 
-    /// Each pair of fluid particles once, adding to both; wall neighbours one-sided.
+    /// Each pair of the first `n_own` fluid particles once, adding to both; the other fluid
+    /// particles (a split run's halo, whose rates are their owners') and the walls one-sided.
     ///
-    /// The fluid particles fall into blocks of `block` consecutive indices; the pairs (a, b),
+    /// The first `n_own` fall into blocks of `block` consecutive indices; the pairs (a, b),
     /// a < b, of a block are evaluated in increasing a, then b, and no pair spans a block, so a
     /// block writes only into itself and the next. Blocks 0, 2, 4, … run in parallel, then
     /// blocks 1, 3, 5, …: each particle's sums are taken in an order fixed by `block`, which
@@ -276,6 +291,7 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
         f: &Fields<'_, D>,
         lists: &NeighbourList<D>,
         block: usize,
+        n_own: usize,
         drho: &mut [f64],
         acc: &mut [Vector<D>],
     ) -> u64
@@ -290,15 +306,15 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
         let mut count = 0;
         for phase in 0..2 {
             // the units of the phase: blocks phase, phase + 2, … each with the block after it
-            let skip = (phase * block).min(n_fluid);
-            count += drho[skip..]
+            let skip = (phase * block).min(n_own);
+            count += drho[skip..n_own]
                 .par_chunks_mut(2 * block)
-                .zip(acc[skip..].par_chunks_mut(2 * block))
+                .zip(acc[skip..n_own].par_chunks_mut(2 * block))
                 .enumerate()
                 .map(|(i, (dr, ac))| {
                     let lo = skip + 2 * block * i;
                     let mut count = 0u64;
-                    for a in lo..(lo + block).min(n_fluid) {
+                    for a in lo..(lo + block).min(n_own) {
                         let (va, side_a) = (f.vel[a], f.side(a));
                         let (mut sum_rho, mut sum_acc) = (dr[a - lo], ac[a - lo]);
                         lists.for_each_above(a, f.pos, |b, r_ab, r2| {
@@ -309,9 +325,12 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
                                 let (c, d, k) = self.terms(&pair, &v_visc, f.p_rho2[a] + f.p_rho2[b]);
                                 sum_rho += side_b.m * (c + side_b.inv_rho * d);
                                 sum_acc += k * side_b.m;
-                                dr[b - lo] += side_a.m * (c - side_a.inv_rho * d);
-                                ac[b - lo] -= k * side_a.m;
-                                count += 2;
+                                count += 1;
+                                if b < n_own {
+                                    dr[b - lo] += side_a.m * (c - side_a.inv_rho * d);
+                                    ac[b - lo] -= k * side_a.m;
+                                    count += 1;
+                                }
                             } else {
                                 let (r, v) = self.one_sided(f, a, b, &pair);
                                 sum_rho += r;
@@ -500,6 +519,31 @@ mod tests {
         let [lists, cells] = both(&p, n_fluid, domain);
         assert!(!lists.2.gathered);
         assert_close(&lists, &cells);
+    }
+
+    #[test]
+    fn fluid_past_the_lists_split_is_a_neighbour_only() {
+        // the last 20 of 120 rows stand for a split run's halo: the first 100 rows take their
+        // pairs with them one-sided, and get the rates of the whole fluid; the halo gets none
+        let (p, n_fluid, domain) = scene(120, false);
+        let n_own = 100 * 120;
+        let r = rates();
+        let radius = r.kernel.radius();
+        let mut halo = NeighbourList::new(domain, radius, 0.1 * radius, radius, n_fluid);
+        halo.renumber(n_own, n_fluid);
+        halo.update(&p.pos);
+        let (mut drho, mut acc) = (vec![1.0; p.len()], vec![Vector::zeros(); n_fluid]);
+        let e = r.compute(&p, Neighbours::Lists(&halo), n_fluid, &mut Scratch::default(), &mut drho, &mut acc);
+        assert!(!e.gathered);
+        let [whole, _] = both(&p, n_fluid, domain);
+        let scale_rho = whole.0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let scale_acc = whole.1.iter().fold(0.0f64, |m, x| m.max(x.norm()));
+        for a in 0..n_own {
+            assert!((drho[a] - whole.0[a]).abs() <= 1e-12 * scale_rho, "drho of {a}");
+            assert!((acc[a] - whole.1[a]).norm() <= 1e-12 * scale_acc, "acc of {a}");
+        }
+        assert!(drho[n_own..n_fluid].iter().all(|&d| d == 0.0) && acc[n_own..].iter().all(|a| a.norm() == 0.0));
+        assert_eq!(drho[n_fluid..], whole.0[n_fluid..], "the walls gather as before");
     }
 
     #[test]

@@ -3,27 +3,32 @@
 //! A process holds the particles of its box (its own) and, after its own in each group
 //! (fluid, moving walls, walls that stay), copies of the other processes' particles within
 //! W = 2R + s of its box (the halo), R the kernel's support and s a skin. The halo is read by
-//! the pair loop and stepped with the rest, but its fields are replaced by their owners' before
-//! every evaluation, so that only a process's own particles carry results. The width is twice
+//! the pair loop (its fluid as neighbours only: the loop takes no rates for it, see the
+//! lists' `split`) and stepped with the rest, but its fields are replaced by their owners'
+//! before every evaluation, so that only a process's own particles carry results. The width is twice
 //! the support because a neighbour's pressure (a wall particle's, a mirror image's) may depend
 //! on that neighbour's own neighbours.
 //!
 //! The sets are rebuilt after a step when some particle has moved s/2 since the last build
 //! (until then every particle within 2R of a box's particles is in its halo: both have moved
 //! s/2 at most) and every [`super::REORDER_EVERY`] steps: particles that have left their box
-//! migrate to the process whose box holds them, each process orders its own by group and
-//! creation index, and the halos are sent again. The boxes are bisected again when the largest
-//! process holds more than 10 % above the smallest.
+//! migrate to the process whose box holds them, each process orders its own by group, cell
+//! and creation index, and the halos are sent again. The boxes share the fluid particles (the
+//! work of a step is the fluid's pairs), and are bisected again when the largest process's
+//! share is more than 10 % above the smallest's.
 //!
 //! Observations over the whole scene are reductions (dt, monitors, errors) or gathers of
 //! every process's own particles (probe samples, profiles, background grid, checkpoints).
 
-use super::{Earlier, Simulation};
+use super::{EARLIER, Earlier, Simulation};
+use std::time::Instant;
+
 use crate::checkpoint::Checkpoint;
 use crate::decomposition::{self, Bounds, Communicator, Serial};
 use crate::kernel::{Kernel, Quartic};
 use crate::monitors::{Monitor, Trip};
 use crate::particles::{Kind, Particles, Vector};
+use crate::report::Decomposition;
 
 /// The skin s in units of the kernel's support R.
 const SKIN: f64 = 0.5;
@@ -45,9 +50,12 @@ pub(crate) struct Subdomain<const D: usize> {
     built_at: Vec<Vector<D>>,
     width: f64,
     skin: f64,
+    /// Wall seconds spent in [`Simulation::refresh_halo`] and [`Simulation::rebuild`].
+    exchange: f64,
 }
 
 /// A particle on its way to another process: its fields and its earlier steps' rates.
+#[derive(Clone, Copy)]
 struct Record<const D: usize> {
     group: u8,
     id: u32,
@@ -58,9 +66,10 @@ struct Record<const D: usize> {
     rho: f64,
     p: f64,
     mass: f64,
-    /// dρ/dt and (fluid only) dv/dt of each earlier step.
-    drho: Vec<f64>,
-    acc: Vec<Vector<D>>,
+    /// dρ/dt and (fluid only) dv/dt of each earlier step, the first [`Simulation::earlier`]'s
+    /// length of them.
+    drho: [f64; EARLIER],
+    acc: [Vector<D>; EARLIER],
 }
 
 /// Bytes written and read back in the same order.
@@ -111,7 +120,8 @@ impl Bytes {
 }
 
 impl<const D: usize> Record<D> {
-    fn write(&self, b: &mut Bytes) {
+    /// Writes the particle with `n` earlier steps' rates.
+    fn write(&self, b: &mut Bytes, n: usize) {
         b.data.push(self.group);
         b.data.push(self.kind as u8);
         b.put_u32(self.id);
@@ -119,25 +129,28 @@ impl<const D: usize> Record<D> {
         b.put_vector(&self.pos);
         b.put_vector(&self.vel);
         [self.rho, self.p, self.mass].into_iter().for_each(|x| b.put(x));
-        b.data.push(self.drho.len() as u8);
-        self.drho.iter().for_each(|&x| b.put(x));
-        b.data.push(self.acc.len() as u8);
-        self.acc.iter().for_each(|a| b.put_vector(a));
+        self.drho[..n].iter().for_each(|&x| b.put(x));
+        if self.kind == Kind::Fluid {
+            self.acc[..n].iter().for_each(|a| b.put_vector(a));
+        }
     }
 
-    fn read(b: &mut Bytes) -> Self {
+    fn read(b: &mut Bytes, n: usize) -> Self {
         let [group, kind] = b.take();
+        let kind = if kind == Kind::Fluid as u8 { Kind::Fluid } else { Kind::Wall };
         let (id, plane) = (b.get_u32(), b.get_u32());
         let (pos, vel) = (b.get_vector(), b.get_vector());
         let (rho, p, mass) = (b.get(), b.get(), b.get());
-        let [n] = b.take();
-        let drho = (0..n).map(|_| b.get()).collect();
-        let [n] = b.take();
-        let acc = (0..n).map(|_| b.get_vector()).collect();
+        let mut drho = [0.0; EARLIER];
+        drho[..n].iter_mut().for_each(|x| *x = b.get());
+        let mut acc = [Vector::zeros(); EARLIER];
+        if kind == Kind::Fluid {
+            acc[..n].iter_mut().for_each(|a| *a = b.get_vector());
+        }
         Self {
             group,
             id,
-            kind: if kind == Kind::Fluid as u8 { Kind::Fluid } else { Kind::Wall },
+            kind,
             plane,
             pos,
             vel,
@@ -164,14 +177,15 @@ impl<const D: usize> Record<D> {
         i as u32
     }
 
-    fn all(bytes: Vec<Vec<u8>>) -> Vec<Vec<Self>> {
+    /// The records in each process's bytes, each with `n` earlier steps' rates.
+    fn all(bytes: Vec<Vec<u8>>, n: usize) -> Vec<Vec<Self>> {
         bytes
             .into_iter()
             .map(|data| {
                 let mut b = Bytes::of(data);
                 let mut records = Vec::new();
                 while !b.done() {
-                    records.push(Self::read(&mut b));
+                    records.push(Self::read(&mut b, n));
                 }
                 records
             })
@@ -211,6 +225,7 @@ impl<const D: usize> Simulation<D> {
             built_at: Vec::new(),
             width: 2.0 * radius + skin,
             skin,
+            exchange: 0.0,
         });
         self.lay_out(records, Vec::new());
         self.rebuild();
@@ -295,21 +310,27 @@ impl<const D: usize> Simulation<D> {
         let p = &self.s.particles;
         indices
             .iter()
-            .map(|&i| Record {
-                group: self.group(i),
-                id: p.id[i],
-                kind: p.kind[i],
-                plane: p.plane[i],
-                pos: p.pos[i],
-                vel: p.vel[i],
-                rho: p.rho[i],
-                p: p.p[i],
-                mass: p.mass[i],
-                drho: self.earlier.iter().map(|e| e.drho[i]).collect(),
-                acc: match p.kind[i] {
-                    Kind::Fluid => self.earlier.iter().map(|e| e.acc[i]).collect(),
-                    _ => Vec::new(),
-                },
+            .map(|&i| {
+                let (mut drho, mut acc) = ([0.0; EARLIER], [Vector::zeros(); EARLIER]);
+                for (k, e) in self.earlier.iter().enumerate() {
+                    drho[k] = e.drho[i];
+                    if p.kind[i] == Kind::Fluid {
+                        acc[k] = e.acc[i];
+                    }
+                }
+                Record {
+                    group: self.group(i),
+                    id: p.id[i],
+                    kind: p.kind[i],
+                    plane: p.plane[i],
+                    pos: p.pos[i],
+                    vel: p.vel[i],
+                    rho: p.rho[i],
+                    p: p.p[i],
+                    mass: p.mass[i],
+                    drho,
+                    acc,
+                }
             })
             .collect()
     }
@@ -318,8 +339,14 @@ impl<const D: usize> Simulation<D> {
     /// records of that group from each process, and sizes the per-particle buffers. Returns the
     /// local index of each own record and of each halo record.
     fn lay_out(&mut self, own: Vec<Record<D>>, halo: Vec<Vec<Record<D>>>) -> (Vec<u32>, Vec<Vec<u32>>) {
-        let mut p = Particles::<D>::default();
-        let mut earlier = self.no_earlier();
+        // the arrays are refilled in place, keeping their room
+        let mut p = std::mem::take(&mut self.s.particles);
+        p.truncate(0);
+        let mut earlier = std::mem::take(&mut self.earlier);
+        for e in &mut earlier {
+            e.drho.clear();
+            e.acc.clear();
+        }
         let mut own_at = vec![0; own.len()];
         let mut halo_at: Vec<Vec<u32>> = halo.iter().map(|h| vec![0; h.len()]).collect();
         let mut owned = [0; 3];
@@ -345,7 +372,7 @@ impl<const D: usize> Simulation<D> {
         self.drho.resize(nr, 0.0);
         self.acc.resize(nf, Vector::zeros());
         if let Some(lists) = &mut self.s.neighbours {
-            lists.renumber(nf);
+            lists.renumber(owned[0], nf);
         }
         if let Some(sub) = &mut self.sub {
             sub.owned = owned;
@@ -357,12 +384,16 @@ impl<const D: usize> Simulation<D> {
     /// have drifted apart (or there are none yet), and sends the halos again.
     pub(crate) fn rebuild(&mut self) {
         let Some(sub) = self.sub.take() else { return };
+        let start = Instant::now();
         let (comm, domain) = (&*sub.comm, self.s.domain);
         let own = self.own_with(&sub);
-        let counts = decomposition::gather_f64(comm, &[own.len() as f64]);
+        // the fluid's pairs are the work of a step (a wall particle away from the fluid costs
+        // next to nothing), so the boxes share the fluid
+        let counts = decomposition::gather_f64(comm, &[sub.owned[0] as f64]);
         let (least, most) = counts.iter().fold((f64::INFINITY, 0.0f64), |(l, m), c| (l.min(c[0]), m.max(c[0])));
         let boxes = if sub.boxes.is_empty() || most > IMBALANCE * least {
-            let pos: Vec<Vector<D>> = own.iter().map(|&i| self.s.particles.pos[i]).collect();
+            let shared = if most > 0.0 { &own[..sub.owned[0]] } else { &own[..] };
+            let pos: Vec<Vector<D>> = shared.iter().map(|&i| self.s.particles.pos[i]).collect();
             decomposition::bisect(comm, &pos, &domain)
         } else {
             sub.boxes.clone()
@@ -374,27 +405,41 @@ impl<const D: usize> Simulation<D> {
                     .unwrap_or(0)
             })
         };
+        // the particles that stay are kept, those that left go to their box's process
+        let (me, n) = (comm.rank(), self.earlier.len());
         let mut out: Vec<Bytes> = (0..comm.size()).map(|_| Bytes::default()).collect();
+        let mut mine = Vec::with_capacity(own.len());
         for r in self.records(&own) {
-            r.write(&mut out[owner(&r.pos)]);
+            match owner(&r.pos) {
+                to if to == me => mine.push(r),
+                to => r.write(&mut out[to], n),
+            }
         }
-        let mut mine: Vec<Record<D>> = Record::all(comm.all_to_all(&out.into_iter().map(|b| b.data).collect::<Vec<_>>()))
-            .into_iter()
-            .flatten()
+        mine.extend(
+            Record::all(comm.all_to_all(&out.into_iter().map(|b| b.data).collect::<Vec<_>>()), n)
+                .into_iter()
+                .flatten(),
+        );
+        // by cell, as the run without a split sorts its particles, so that the pair loop's
+        // neighbours sit close in index
+        let pos: Vec<Vector<D>> = mine.iter().map(|r| r.pos).collect();
+        self.s.grid.build(&pos);
+        let mut order: Vec<_> = (self.s.grid.cell_of().iter().zip(&mine).enumerate())
+            .map(|(k, (&c, r))| (r.group, c, r.id, k as u32))
             .collect();
-        mine.sort_by_key(|r| (r.group, r.id));
-        let me = comm.rank();
+        order.sort_unstable();
+        let mine: Vec<Record<D>> = order.iter().map(|o| mine[o.3 as usize]).collect();
         let mut out: Vec<Bytes> = (0..comm.size()).map(|_| Bytes::default()).collect();
         let mut send_records: Vec<Vec<usize>> = vec![Vec::new(); comm.size()];
         for (k, r) in mine.iter().enumerate() {
             for (to, b) in boxes.iter().enumerate() {
                 if to != me && b.distance(&r.pos, &domain) <= sub.width {
-                    r.write(&mut out[to]);
+                    r.write(&mut out[to], n);
                     send_records[to].push(k);
                 }
             }
         }
-        let halo = Record::all(comm.all_to_all(&out.into_iter().map(|b| b.data).collect::<Vec<_>>()));
+        let halo = Record::all(comm.all_to_all(&out.into_iter().map(|b| b.data).collect::<Vec<_>>()), n);
         self.sub = Some(sub);
         let (own_at, recv) = self.lay_out(mine, halo);
         let built_at = self.s.particles.pos.clone();
@@ -403,6 +448,7 @@ impl<const D: usize> Simulation<D> {
         sub.send = send_records.iter().map(|ks| ks.iter().map(|&k| own_at[k]).collect()).collect();
         sub.recv = recv;
         sub.built_at = built_at;
+        sub.exchange += start.elapsed().as_secs_f64();
     }
 
     /// [`Self::own`] while the subdomain is taken out.
@@ -424,7 +470,8 @@ impl<const D: usize> Simulation<D> {
 
     /// Replaces the halo's positions, velocities and densities by their owners'.
     pub(crate) fn refresh_halo(&mut self) {
-        let Some(sub) = &self.sub else { return };
+        let Some(sub) = &mut self.sub else { return };
+        let start = Instant::now();
         let p = &mut self.s.particles;
         let out: Vec<Vec<u8>> = sub
             .send
@@ -449,14 +496,16 @@ impl<const D: usize> Simulation<D> {
                 p.rho[i] = b.get();
             }
         }
+        sub.exchange += start.elapsed().as_secs_f64();
     }
 
     /// Every process's own particles, ordered by group and creation index, with their
     /// earlier steps' rates; and the number of fluid particles among them.
     fn gather_all(&self) -> (Particles<D>, Vec<Earlier<D>>, usize) {
         let mut b = Bytes::default();
-        self.records(&self.own()).iter().for_each(|r| r.write(&mut b));
-        let mut all: Vec<Record<D>> = Record::all(self.comm().all_gather(&b.data)).into_iter().flatten().collect();
+        let n = self.earlier.len();
+        self.records(&self.own()).iter().for_each(|r| r.write(&mut b, n));
+        let mut all: Vec<Record<D>> = Record::all(self.comm().all_gather(&b.data), n).into_iter().flatten().collect();
         all.sort_by_key(|r| (r.group, r.id));
         let mut p = Particles::<D>::default();
         let mut earlier = self.no_earlier();
@@ -479,6 +528,20 @@ impl<const D: usize> Simulation<D> {
         }
         let (p, _, n_fluid) = self.gather_all();
         f(self, &p, n_fluid)
+    }
+
+    /// Each process's share of a split run (collective), `None` without a split.
+    pub fn decomposition(&self) -> Option<Decomposition> {
+        let sub = self.sub.as_ref()?;
+        let own: usize = sub.owned.iter().sum();
+        let all = decomposition::gather_f64(&*sub.comm, &[own as f64, (self.n_real - own) as f64, sub.exchange]);
+        let column = |k: usize| all.iter().map(move |v| v[k]);
+        Some(Decomposition {
+            processes: all.len(),
+            own: column(0).map(|x| x as usize).collect(),
+            halo: column(1).map(|x| x as usize).collect(),
+            exchange_seconds: column(2).collect(),
+        })
     }
 
     /// The checkpoint of a split run: every process's own particles in one state, the counts
