@@ -26,6 +26,13 @@ fn resumes_bit_for_bit(case: &Case, n: u64) {
     first.run(f64::INFINITY, Some(n), |_| true);
     assert_eq!(first.steps(), n);
     let bytes = first.checkpoint(&text).to_bytes();
+    static WRITTEN: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = WRITTEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = std::env::temp_dir().join(format!("sph-checkpoint-{}-{k}.bin", std::process::id()));
+    first.write_checkpoint(&text, &path).unwrap();
+    let written = std::fs::read(&path).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    assert!(written == bytes, "the checkpoint written from the state is that of its copy");
     let checkpoint = Checkpoint::from_bytes(&bytes).unwrap();
     assert_eq!(checkpoint.to_bytes(), bytes, "the file reads back to the same checkpoint");
     let mut resumed = AnySimulation::new(case, "test").unwrap();

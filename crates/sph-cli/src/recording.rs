@@ -54,7 +54,7 @@ impl Observer for Recording {
         if let Some(s) = &mut self.snapshots
             && s.observe(view)?
         {
-            view.checkpoint(&self.case_text).write(&self.checkpoint)?;
+            view.write_checkpoint(&self.case_text, &self.checkpoint)?;
         }
         self.writing += started.elapsed();
         Ok(Flow::Continue)
@@ -63,7 +63,7 @@ impl Observer for Recording {
     /// Writes the final checkpoint and snapshot.
     fn finish(&mut self, sim: &AnySimulation) -> Result<()> {
         let started = Instant::now();
-        sim.checkpoint(&self.case_text).write(&self.checkpoint)?;
+        sim.write_checkpoint(&self.case_text, &self.checkpoint)?;
         if let Some(s) = self.snapshots.take() {
             s.finish(sim)?;
         }

@@ -26,16 +26,23 @@ const MAGIC: &[u8; 8] = b"sph-ckpt";
 /// The version of the checkpoint format this build writes and reads.
 pub const FORMAT: u32 = 3;
 
-/// The state of a run at the end of a step, and the case it belongs to.
+/// The earlier steps' rates as a checkpoint holds them: (dt of that step, dρ/dt of fluid and
+/// wall, dv/dt of fluid flattened), the latest first.
+pub type EarlierRates = Vec<(f64, Vec<f64>, Vec<f64>)>;
+
+/// The state of a run at the end of a step, and the case it belongs to. `P` and `E` hold the
+/// particles and the earlier steps' rates: their own copies ([`ParticleState`], [`EarlierRates`]),
+/// or, to write a run's checkpoint without a copy of its state, views of them that serialise
+/// to the same bytes.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Checkpoint {
+pub struct Checkpoint<P = ParticleState, E = EarlierRates> {
     /// The case as run ([`case_text`]): a checkpoint resumes that case only.
     pub(crate) case: String,
     pub(crate) dimension: usize,
     pub(crate) time: f64,
     pub(crate) steps: u64,
     /// The fluid and wall particles in their current order (the run reorders them).
-    pub(crate) particles: ParticleState,
+    pub(crate) particles: P,
     pub(crate) interactions: u64,
     #[serde(default)]
     pub(crate) gathers: u64,
@@ -67,26 +74,58 @@ pub struct Checkpoint {
     /// steps, the latest first, as (dt of that step, dρ/dt of fluid and wall, dv/dt of fluid
     /// flattened).
     #[serde(default)]
-    pub(crate) earlier_rates: Vec<(f64, Vec<f64>, Vec<f64>)>,
+    pub(crate) earlier_rates: E,
 }
 
 /// Particle fields, vectors flattened (N × dimension).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub(crate) struct ParticleState {
-    pub pos: Vec<f64>,
-    pub vel: Vec<f64>,
-    pub rho: Vec<f64>,
-    pub p: Vec<f64>,
-    pub mass: Vec<f64>,
+pub struct ParticleState {
+    pub(crate) pos: Vec<f64>,
+    pub(crate) vel: Vec<f64>,
+    pub(crate) rho: Vec<f64>,
+    pub(crate) p: Vec<f64>,
+    pub(crate) mass: Vec<f64>,
     /// 0 fluid, 1 wall.
-    pub kind: Vec<u8>,
-    pub plane: Vec<u32>,
-    pub id: Vec<u32>,
+    pub(crate) kind: Vec<u8>,
+    pub(crate) plane: Vec<u32>,
+    pub(crate) id: Vec<u32>,
 }
 
 /// The case as run, as TOML (overrides applied): what a checkpoint records of its case.
 pub fn case_text(case: &Case) -> Result<String> {
     toml::to_string(case).map_err(|e| Error::Checkpoint(format!("cannot write the case back as TOML: {e}")))
+}
+
+impl<P: Serialize, E: Serialize> Checkpoint<P, E> {
+    /// The checkpoint file's bytes.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut b = Vec::new();
+        self.encode(&mut b).expect("writing into memory does not fail");
+        b
+    }
+
+    fn encode(&self, w: &mut impl Write) -> std::io::Result<()> {
+        w.write_all(MAGIC)?;
+        w.write_all(&FORMAT.to_le_bytes())?;
+        let mut s = rmp_serde::Serializer::new(w).with_struct_map();
+        self.serialize(&mut s).map_err(std::io::Error::other)
+    }
+
+    /// Writes the checkpoint to `path` through a temporary file renamed over it.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let io = |source| Error::Io {
+            path: path.display().to_string(),
+            source,
+        };
+        let mut name = path.file_name().unwrap_or_default().to_os_string();
+        name.push(".tmp");
+        let tmp = path.with_file_name(name);
+        let mut w = BufWriter::with_capacity(1 << 20, File::create(&tmp).map_err(io)?);
+        self.encode(&mut w).map_err(io)?;
+        let file = w.into_inner().map_err(|e| io(e.into_error()))?;
+        file.sync_all().map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
+    }
 }
 
 impl Checkpoint {
@@ -105,23 +144,9 @@ impl Checkpoint {
         &self.case
     }
 
-    /// The checkpoint file's bytes.
-    pub fn to_bytes(&self) -> Vec<u8> {
-        let mut b = Vec::new();
-        self.encode(&mut b).expect("writing into memory does not fail");
-        b
-    }
-
     /// Reads a checkpoint from the bytes of its file.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
         Self::decode(bytes)
-    }
-
-    fn encode(&self, w: &mut impl Write) -> std::io::Result<()> {
-        w.write_all(MAGIC)?;
-        w.write_all(&FORMAT.to_le_bytes())?;
-        let mut s = rmp_serde::Serializer::new(w).with_struct_map();
-        self.serialize(&mut s).map_err(std::io::Error::other)
     }
 
     fn decode(mut r: impl Read) -> Result<Self> {
@@ -143,22 +168,6 @@ impl Checkpoint {
             )));
         }
         rmp_serde::from_read(r).map_err(|e| Error::Checkpoint(format!("not a whole checkpoint: {e}")))
-    }
-
-    /// Writes the checkpoint to `path` through a temporary file renamed over it.
-    pub fn write(&self, path: &Path) -> Result<()> {
-        let io = |source| Error::Io {
-            path: path.display().to_string(),
-            source,
-        };
-        let mut name = path.file_name().unwrap_or_default().to_os_string();
-        name.push(".tmp");
-        let tmp = path.with_file_name(name);
-        let mut w = BufWriter::with_capacity(1 << 20, File::create(&tmp).map_err(io)?);
-        self.encode(&mut w).map_err(io)?;
-        let file = w.into_inner().map_err(|e| io(e.into_error()))?;
-        file.sync_all().map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
     }
 
     /// Reads the checkpoint at `path`; errors name the file.
@@ -189,6 +198,15 @@ impl AnySimulation {
         match self {
             Self::Two(s) => s.checkpoint(case),
             Self::Three(s) => s.checkpoint(case),
+        }
+    }
+
+    /// Writes the checkpoint of the run now to `path` from the state itself, with no copy of
+    /// its particles ([`Checkpoint::write`] of [`Self::checkpoint`] writes the same bytes).
+    pub fn write_checkpoint(&self, case: &str, path: &Path) -> Result<()> {
+        match self {
+            Self::Two(s) => s.write_checkpoint(case, path),
+            Self::Three(s) => s.write_checkpoint(case, path),
         }
     }
 

@@ -280,6 +280,10 @@ pub trait View {
     fn fields(&self) -> Fields;
     /// A checkpoint of the run now; `case` is the [`checkpoint::case_text`] of its case.
     fn checkpoint(&self, case: &str) -> Checkpoint;
+    /// Writes that checkpoint to `path` (a run writes it with no copy of its state).
+    fn write_checkpoint(&self, case: &str, path: &std::path::Path) -> Result<()> {
+        self.checkpoint(case).write(path)
+    }
 }
 
 impl<const D: usize> View for Simulation<D> {
@@ -301,6 +305,10 @@ impl<const D: usize> View for Simulation<D> {
 
     fn checkpoint(&self, case: &str) -> Checkpoint {
         self.checkpoint(case)
+    }
+
+    fn write_checkpoint(&self, case: &str, path: &std::path::Path) -> Result<()> {
+        self.write_checkpoint(case, path)
     }
 
     fn fields(&self) -> Fields {

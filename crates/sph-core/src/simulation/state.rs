@@ -7,6 +7,11 @@
 //! lists' order, and so the sums, do not depend on when they were built), and mirror particles
 //! at its first evaluation, so they are left out.
 
+use std::path::Path;
+
+use serde::ser::{SerializeSeq, SerializeStruct};
+use serde::{Serialize, Serializer};
+
 use super::{Earlier, Simulation};
 use crate::checkpoint::{Checkpoint, ParticleState};
 use crate::particles::{Kind, Particles, Vector};
@@ -23,7 +28,78 @@ fn flatten<const D: usize>(v: &[Vector<D>]) -> Vec<f64> {
     flat
 }
 
+/// Vectors serialised as their components row by row, as [`flatten`] lays them out.
+struct Flat<'a, const D: usize>(&'a [Vector<D>]);
+
+impl<const D: usize> Serialize for Flat<'_, D> {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        let mut seq = s.serialize_seq(Some(self.0.len() * D))?;
+        for x in self.0.iter().flat_map(|v| v.iter()) {
+            seq.serialize_element(x)?;
+        }
+        seq.end()
+    }
+}
+
+/// The particles `..n` of a run, serialised as their [`ParticleState`] would be.
+struct ParticleView<'a, const D: usize> {
+    p: &'a Particles<D>,
+    n: usize,
+}
+
+impl<const D: usize> Serialize for ParticleView<'_, D> {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        let (p, n) = (self.p, self.n);
+        let mut st = s.serialize_struct("ParticleState", 8)?;
+        st.serialize_field("pos", &Flat(&p.pos[..n]))?;
+        st.serialize_field("vel", &Flat(&p.vel[..n]))?;
+        st.serialize_field("rho", &p.rho[..n])?;
+        st.serialize_field("p", &p.p[..n])?;
+        st.serialize_field("mass", &p.mass[..n])?;
+        st.serialize_field("kind", &Kinds(&p.kind[..n]))?;
+        st.serialize_field("plane", &p.plane[..n])?;
+        st.serialize_field("id", &p.id[..n])?;
+        st.end()
+    }
+}
+
+/// Particle kinds serialised as [`ParticleState::kind`] holds them, 0 fluid and 1 wall.
+struct Kinds<'a>(&'a [Kind]);
+
+impl Serialize for Kinds<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.collect_seq(self.0.iter().map(|&k| k as u8))
+    }
+}
+
+/// The earlier steps' rates, serialised as their [`crate::checkpoint::EarlierRates`] would be.
+struct EarlierView<'a, const D: usize>(&'a [Earlier<D>]);
+
+impl<const D: usize> Serialize for EarlierView<'_, D> {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.collect_seq(self.0.iter().map(|e| (e.dt, &e.drho, Flat(&e.acc))))
+    }
+}
+
 impl<const D: usize> Simulation<D> {
+    /// Writes the checkpoint of the run now to `path`, its particles and rates serialised from
+    /// the state itself rather than from a copy; collective where the run is split.
+    pub fn write_checkpoint(&self, case: &str, path: &Path) -> Result<()> {
+        match self.sub {
+            Some(_) => self.merged_checkpoint(case).write(path),
+            None => self.checkpoint_view(case).write(path),
+        }
+    }
+
+    /// The checkpoint of the run now, of views of its particles and rates.
+    fn checkpoint_view(&self, case: &str) -> Checkpoint<ParticleView<'_, D>, EarlierView<'_, D>> {
+        let particles = ParticleView {
+            p: &self.s.particles,
+            n: self.n_real,
+        };
+        self.checkpoint_with(case, particles, EarlierView(&self.earlier))
+    }
+
     /// The state now, of a run of the case whose [`crate::checkpoint::case_text`] is `case`.
     /// Collective where the run is split among processes: each gets the whole state.
     pub fn checkpoint(&self, case: &str) -> Checkpoint {
@@ -36,21 +112,28 @@ impl<const D: usize> Simulation<D> {
     /// The checkpoint with the particles `..n` of `p` and the `earlier` steps' rates.
     pub(super) fn checkpoint_of(&self, case: &str, p: &Particles<D>, n: usize, earlier: &[Earlier<D>]) -> Checkpoint {
         let flat = |v: &[Vector<D>]| flatten(&v[..n]);
+        let particles = ParticleState {
+            pos: flat(&p.pos),
+            vel: flat(&p.vel),
+            rho: p.rho[..n].to_vec(),
+            p: p.p[..n].to_vec(),
+            mass: p.mass[..n].to_vec(),
+            kind: p.kind[..n].iter().map(|&k| k as u8).collect(),
+            plane: p.plane[..n].to_vec(),
+            id: p.id[..n].to_vec(),
+        };
+        let earlier = earlier.iter().map(|e| (e.dt, e.drho.clone(), flatten(&e.acc))).collect();
+        self.checkpoint_with(case, particles, earlier)
+    }
+
+    /// The checkpoint of the run now with these particles and earlier steps' rates.
+    fn checkpoint_with<P, E>(&self, case: &str, particles: P, earlier_rates: E) -> Checkpoint<P, E> {
         Checkpoint {
             case: case.to_string(),
             dimension: D,
             time: self.time,
             steps: self.steps,
-            particles: ParticleState {
-                pos: flat(&p.pos),
-                vel: flat(&p.vel),
-                rho: p.rho[..n].to_vec(),
-                p: p.p[..n].to_vec(),
-                mass: p.mass[..n].to_vec(),
-                kind: p.kind[..n].iter().map(|&k| k as u8).collect(),
-                plane: p.plane[..n].to_vec(),
-                id: p.id[..n].to_vec(),
-            },
+            particles,
             interactions: self.interactions,
             gathers: self.gathers,
             max_accel: self.max_accel,
@@ -73,7 +156,7 @@ impl<const D: usize> Simulation<D> {
             probes: self.s.probes.series().into_iter().cloned().collect(),
             decay: self.decay,
             initial_energy: self.s.monitors.energy.as_ref().map(|e| e.initial),
-            earlier_rates: earlier.iter().map(|e| (e.dt, e.drho.clone(), flatten(&e.acc))).collect(),
+            earlier_rates,
         }
     }
 
