@@ -13,6 +13,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use mpi::Count;
+use mpi::collective::Root as _;
 use mpi::datatype::{Partition, PartitionMut};
 use mpi::topology::{Communicator as _, SimpleCommunicator};
 use mpi::traits::*;
@@ -70,6 +71,24 @@ impl Communicator for World {
         let mut buf = vec![0u8; counts.iter().map(|&c| c as usize).sum()];
         let displs = offsets(&counts);
         w.all_gather_varcount_into(&bytes[..], &mut PartitionMut::new(&mut buf[..], &counts[..], &displs[..]));
+        parts(&buf, &counts)
+    }
+
+    fn gather(&self, bytes: &[u8]) -> Vec<Vec<u8>> {
+        let w = world();
+        let root = w.process_at_rank(0);
+        let bytes = padded(bytes);
+        let count = bytes.len() as Count;
+        if w.rank() != 0 {
+            root.gather_into(&count);
+            root.gather_varcount_into(&bytes[..]);
+            return Vec::new();
+        }
+        let mut counts = vec![0 as Count; w.size() as usize];
+        root.gather_into_root(&count, &mut counts[..]);
+        let mut buf = vec![0u8; counts.iter().map(|&c| c as usize).sum()];
+        let displs = offsets(&counts);
+        root.gather_varcount_into_root(&bytes[..], &mut PartitionMut::new(&mut buf[..], &counts[..], &displs[..]));
         parts(&buf, &counts)
     }
 

@@ -1,8 +1,9 @@
 //! Splitting a run among processes: what the core needs of a message-passing library, and the
 //! recursive coordinate bisection that gives each process its box.
 //!
-//! The core talks to the other processes through [`Communicator`]: two collective calls on
-//! bytes (every process's bytes to every process, and one message from each process to each).
+//! The core talks to the other processes through [`Communicator`]: three collective calls on
+//! bytes (every process's bytes to every process or to process 0, and one message from each
+//! process to each).
 //! [`Serial`] is the one process of a run without MPI; the `sph` command implements the trait
 //! over MPI. Reductions are built on the gather and summed in rank order, so that a run on the
 //! same number of processes gives the same bits every time.
@@ -27,6 +28,9 @@ pub trait Communicator: Send + Sync {
     /// Every process's `bytes`, in rank order.
     fn all_gather(&self, bytes: &[u8]) -> Vec<Vec<u8>>;
 
+    /// Every process's `bytes`, in rank order, on process 0; none on the others.
+    fn gather(&self, bytes: &[u8]) -> Vec<Vec<u8>>;
+
     /// Sends `outgoing[r]` to process r; returns what each process sent to this one, in rank
     /// order.
     fn all_to_all(&self, outgoing: &[Vec<u8>]) -> Vec<Vec<u8>>;
@@ -46,6 +50,10 @@ impl Communicator for Serial {
     }
 
     fn all_gather(&self, bytes: &[u8]) -> Vec<Vec<u8>> {
+        vec![bytes.to_vec()]
+    }
+
+    fn gather(&self, bytes: &[u8]) -> Vec<Vec<u8>> {
         vec![bytes.to_vec()]
     }
 

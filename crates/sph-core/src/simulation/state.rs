@@ -101,7 +101,7 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// The state now, of a run of the case whose [`crate::checkpoint::case_text`] is `case`.
-    /// Collective where the run is split among processes: each gets the whole state.
+    /// Collective where the run is split among processes: process 0 gets the whole state.
     pub fn checkpoint(&self, case: &str) -> Checkpoint {
         match self.sub {
             Some(_) => self.merged_checkpoint(case),

@@ -499,13 +499,14 @@ impl<const D: usize> Simulation<D> {
         sub.exchange += start.elapsed().as_secs_f64();
     }
 
-    /// Every process's own particles, ordered by group and creation index, with their
-    /// earlier steps' rates; and the number of fluid particles among them.
+    /// On process 0, every process's own particles, ordered by group and creation index, with
+    /// their earlier steps' rates, and the number of fluid particles among them; none on the
+    /// others.
     fn gather_all(&self) -> (Particles<D>, Vec<Earlier<D>>, usize) {
         let mut b = Bytes::default();
         let n = self.earlier.len();
         self.records(&self.own()).iter().for_each(|r| r.write(&mut b, n));
-        let mut all: Vec<Record<D>> = Record::all(self.comm().all_gather(&b.data), n).into_iter().flatten().collect();
+        let mut all: Vec<Record<D>> = Record::all(self.comm().gather(&b.data), n).into_iter().flatten().collect();
         all.sort_by_key(|r| (r.group, r.id));
         let mut p = Particles::<D>::default();
         let mut earlier = self.no_earlier();
@@ -516,8 +517,10 @@ impl<const D: usize> Simulation<D> {
         (p, earlier, n_fluid)
     }
 
-    /// Every process's own fluid and wall particles, ordered by group and creation index, and
-    /// the number of fluid particles among them (the particles themselves without a split).
+    /// Calls `f` with every process's own fluid and wall particles, ordered by group and
+    /// creation index, and the number of fluid particles among them (the particles themselves
+    /// without a split). In a split run only process 0 gets them, the others none: what `f`
+    /// observes (probes, profiles, the background grid) is process 0's to report.
     pub(crate) fn with_all<R>(&mut self, f: impl FnOnce(&mut Self, &Particles<D>, usize) -> R) -> R {
         if self.sub.is_none() {
             self.s.particles.truncate(self.n_real);
@@ -544,8 +547,9 @@ impl<const D: usize> Simulation<D> {
         })
     }
 
-    /// The checkpoint of a split run: every process's own particles in one state, the counts
-    /// summed and the lost particles and wall crossings of every process.
+    /// The checkpoint of a split run on process 0: every process's own particles in one state,
+    /// the counts summed and the lost particles and wall crossings of every process (the other
+    /// processes get it without particles).
     pub(crate) fn merged_checkpoint(&self, case: &str) -> Checkpoint {
         let comm = self.comm();
         let (p, earlier, _) = self.gather_all();
