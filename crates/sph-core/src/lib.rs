@@ -57,6 +57,7 @@ pub mod integrate;
 pub mod kernel;
 pub mod monitors;
 pub mod neighbours;
+pub mod ordered;
 pub mod output;
 pub mod particles;
 pub mod physics;
@@ -278,6 +279,10 @@ pub trait View {
     fn last_dt(&self) -> (f64, integrate::Limit);
     /// The particle fields, fluid and wall, in creation order.
     fn fields(&self) -> Fields;
+    /// The same, read in place where the view can (a run's particles), else from [`Self::fields`].
+    fn ordered(&self) -> ordered::Ordered<'_> {
+        ordered::Ordered::of(self.fields())
+    }
     /// A checkpoint of the run now; `case` is the [`checkpoint::case_text`] of its case.
     fn checkpoint(&self, case: &str) -> Checkpoint;
     /// Writes that checkpoint to `path` (a run writes it with no copy of its state).
@@ -312,26 +317,10 @@ impl<const D: usize> View for Simulation<D> {
     }
 
     fn fields(&self) -> Fields {
-        let p = self.particles();
-        let order = self.creation_order();
-        let n = order.len();
-        let mut f = Fields {
-            dimension: D,
-            positions: Vec::with_capacity(n * D),
-            velocities: Vec::with_capacity(n * D),
-            density: Vec::with_capacity(n),
-            pressure: Vec::with_capacity(n),
-            mass: Vec::with_capacity(n),
-            kind: Vec::with_capacity(n),
-        };
-        for i in order {
-            f.positions.extend(p.pos[i].iter());
-            f.velocities.extend(p.vel[i].iter());
-            f.density.push(p.rho[i]);
-            f.pressure.push(p.p[i]);
-            f.mass.push(p.mass[i]);
-            f.kind.push(p.kind[i] as u8);
-        }
-        f
+        self.ordered().fields()
+    }
+
+    fn ordered(&self) -> ordered::Ordered<'_> {
+        ordered::Ordered::new(self.particles(), self.creation_order())
     }
 }

@@ -59,8 +59,8 @@ pub fn write_all(dir: &Path, case: &Case, sim: &AnySimulation, summary: &Summary
 /// Writes the final particle state, a line per particle streamed to the file (a text of the
 /// whole state would double the run's peak memory at the end).
 fn particles_csv(path: &Path, sim: &AnySimulation) -> Result<()> {
-    let f = sim.fields();
-    let d = f.dimension;
+    let f = sim.view().ordered();
+    let d = f.dimension();
     let axes = ["x", "y", "z"];
     let names: Vec<String> = axes[..d]
         .iter()
@@ -70,14 +70,14 @@ fn particles_csv(path: &Path, sim: &AnySimulation) -> Result<()> {
     let lines = || -> std::io::Result<()> {
         let mut csv = BufWriter::with_capacity(1 << 20, File::create(path)?);
         writeln!(csv, "{},rho,p,kind", names.join(","))?;
-        for i in 0..f.density.len() {
+        for j in 0..f.len() {
             for k in 0..d {
-                write!(csv, "{:.9e},", f.positions[i * d + k])?;
+                write!(csv, "{:.9e},", f.position(j, k))?;
             }
             for k in 0..d {
-                write!(csv, "{:.9e},", f.velocities[i * d + k])?;
+                write!(csv, "{:.9e},", f.velocity(j, k))?;
             }
-            writeln!(csv, "{:.9e},{:.9e},{}", f.density[i], f.pressure[i], f.kind[i])?;
+            writeln!(csv, "{:.9e},{:.9e},{}", f.density(j), f.pressure(j), f.kind(j))?;
         }
         csv.flush()
     };

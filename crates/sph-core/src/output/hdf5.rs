@@ -337,14 +337,27 @@ impl Writer {
 
     /// Writes a dataset's values and header; the header's address.
     fn dataset(&mut self, a: &Array) -> Result<u64> {
-        let (address, size) = match a.values.is_empty() {
-            true => (UNDEF, 0),
-            false => {
-                let at = self.len;
-                self.raw(&a.values)?;
-                (at, self.len - at)
-            }
-        };
+        let at = self.len;
+        if !a.values.is_empty() {
+            self.raw(&a.values)?;
+        }
+        self.dataset_header(a, at)
+    }
+
+    /// A dataset of f64 of `shape` (its values empty), its values written from `values` as
+    /// they come, so that they are never held whole.
+    pub fn streamed(&mut self, shape: Vec<u64>, values: impl Iterator<Item = f64>) -> Result<u64> {
+        let at = self.len;
+        for x in values {
+            self.out.write_all(&x.to_le_bytes()).map_err(|e| io(&self.path, e))?;
+            self.len += 8;
+        }
+        self.dataset_header(&Array::shaped(shape, Vec::<f64>::new()), at)
+    }
+
+    /// The header of dataset `a` whose values were written from `at` to the end.
+    fn dataset_header(&mut self, a: &Array, at: u64) -> Result<u64> {
+        let (address, size) = if self.len == at { (UNDEF, 0) } else { (at, self.len - at) };
         let mut layout = vec![3, 1];
         layout.extend(address.to_le_bytes());
         layout.extend(size.to_le_bytes());

@@ -13,9 +13,10 @@ use std::path::{Path, PathBuf};
 
 use crate::averaging::CellAverage;
 use crate::config::{Output, SnapshotField};
+use crate::ordered::Ordered;
 use crate::output::hdf5::{self, Array, Group, Object, Reader, Values, Writer};
 use crate::output::xdmf::{self, Number};
-use crate::{AnySimulation, Case, Error, Fields, GridShape, Result, View};
+use crate::{AnySimulation, Case, Error, GridShape, Result, View};
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 const VELOCITY: [&str; 3] = ["vx", "vy", "vz"];
@@ -53,18 +54,16 @@ impl Column {
         }
     }
 
-    /// Its values in `f`: a component copied out of the rows, a scalar field borrowed.
-    fn values(self, f: &Fields) -> Values<'_> {
-        let d = f.dimension;
-        let component = |flat: &[f64], k: usize| flat.iter().skip(k).step_by(d).copied().collect::<Vec<_>>();
+    /// Writes its values for the particles of `f`, in creation order, as a dataset of `file`.
+    fn write(self, file: &mut Writer, f: &Ordered) -> Result<u64> {
+        let (n, shape) = (f.len(), vec![f.len() as u64]);
         match self {
-            Self::Position(k) if k >= d => vec![0.0; f.density.len()].into(),
-            Self::Position(k) => component(&f.positions, k).into(),
-            Self::Velocity(k) => component(&f.velocities, k).into(),
-            Self::Rho => f.density[..].into(),
-            Self::P => f.pressure[..].into(),
-            Self::Mass => f.mass[..].into(),
-            Self::Kind => f.kind[..].into(),
+            Self::Position(k) => file.streamed(shape, (0..n).map(|j| f.position(j, k))),
+            Self::Velocity(k) => file.streamed(shape, (0..n).map(|j| f.velocity(j, k))),
+            Self::Rho => file.streamed(shape, (0..n).map(|j| f.density(j))),
+            Self::P => file.streamed(shape, (0..n).map(|j| f.pressure(j))),
+            Self::Mass => file.streamed(shape, (0..n).map(|j| f.mass(j))),
+            Self::Kind => file.array(&Array::list(Values::U8((0..n).map(|j| f.kind(j)).collect::<Vec<u8>>().into()))),
         }
     }
 }
@@ -98,7 +97,7 @@ impl Snapshots {
         let file = Writer::create(&path, &[("case", Array::scalar(Values::Text(case_text.into())))])?;
         let mut s = Self::series(file, path, output, sim);
         if s.interval.is_some() {
-            s.write_step(sim.time(), sim.steps(), &sim.fields())?;
+            s.write_step(sim.time(), sim.steps(), &sim.view().ordered())?;
         }
         Ok(Some(s))
     }
@@ -185,7 +184,7 @@ impl Snapshots {
         let t = view.time();
         let due = t >= self.next - 1e-9 * interval && self.written.last().is_none_or(|w| w.1 != view.steps());
         if due {
-            self.write_step(t, view.steps(), &view.fields())?;
+            self.write_step(t, view.steps(), &view.ordered())?;
         }
         Ok(due)
     }
@@ -194,7 +193,7 @@ impl Snapshots {
     /// background grid's averages, and `snapshots.xmf`.
     pub fn finish(mut self, sim: &AnySimulation) -> Result<()> {
         if self.written.last().is_none_or(|w| w.1 != sim.steps()) {
-            self.write_step(sim.time(), sim.steps(), &sim.fields())?;
+            self.write_step(sim.time(), sim.steps(), &sim.view().ordered())?;
         }
         self.write_probes(sim)?;
         let Some(shape) = sim.averaging_grid() else {
@@ -204,13 +203,13 @@ impl Snapshots {
         self.write_xmf(Some((&shape, &groups)))
     }
 
-    /// Writes step `f` as `Step#N`, one dataset at a time (each made from `f` as it is written,
-    /// so that no more than one copy of a field is held beside `f`).
-    fn write_step(&mut self, time: f64, steps: u64, f: &Fields) -> Result<()> {
+    /// Writes step `f` as `Step#N`, one dataset at a time, each value read out of `f` as it is
+    /// written (no copy of a field is held).
+    fn write_step(&mut self, time: f64, steps: u64, f: &Ordered) -> Result<()> {
         let name = format!("Step#{}", self.written.len());
         let mut links = Vec::new();
-        for column in self.columns(f.dimension) {
-            links.push((column.name(), self.file.array(&Array::list(column.values(f)))?));
+        for column in self.columns(f.dimension()) {
+            links.push((column.name(), column.write(&mut self.file, f)?));
         }
         let group = Group {
             attributes: vec![("TimeValue", Array::scalar(vec![time])), ("steps", Array::scalar(vec![steps]))],
@@ -227,20 +226,21 @@ impl Snapshots {
 
     /// Writes the positions (and velocities) of step `name` as N × 3 arrays into group `xdmf`,
     /// and the vertex indices with the first step.
-    fn add_xdmf_arrays(&mut self, name: &str, f: &Fields) -> Result<()> {
-        let n = f.density.len() as u64;
+    fn add_xdmf_arrays(&mut self, name: &str, f: &Ordered) -> Result<()> {
+        let n = f.len();
         if self.xdmf.is_empty() {
             let vertices = self.file.array(&Array::list((0..n as u32).collect::<Vec<_>>()))?;
             self.xdmf.push((xdmf::VERTICES.into(), vertices));
         }
-        let mut arrays = vec![(xdmf::POSITION, &f.positions)];
+        let mut arrays = vec![(xdmf::POSITION, false)];
         if self.fields.contains(&SnapshotField::Velocity) {
-            arrays.push((xdmf::VELOCITY, &f.velocities));
+            arrays.push((xdmf::VELOCITY, true));
         }
         let mut links = Vec::new();
-        for (field, flat) in arrays {
-            let rows = Array::shaped(vec![n, 3], xdmf::rows_of_three(flat, f.dimension));
-            links.push((field, self.file.array(&rows)?));
+        for (field, velocity) in arrays {
+            let value = |j, k| if velocity { f.velocity(j, k) } else { f.position(j, k) };
+            let rows = (0..n).flat_map(|j| (0..3).map(move |k| value(j, k)));
+            links.push((field, self.file.streamed(vec![n as u64, 3], rows)?));
         }
         let step = self.file.object(&Group::default(), &links)?;
         self.xdmf.push((name.into(), step));

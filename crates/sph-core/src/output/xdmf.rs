@@ -61,13 +61,6 @@ pub const VERTICES: &str = "vertices";
 pub const POSITION: &str = "position";
 pub const VELOCITY: &str = "velocity";
 
-/// N rows of `dimension` values as N × 3 (zeros after the last).
-pub fn rows_of_three(flat: &[f64], dimension: usize) -> Vec<f64> {
-    flat.chunks_exact(dimension)
-        .flat_map(|row| (0..3).map(move |k| row.get(k).copied().unwrap_or(0.0)))
-        .collect()
-}
-
 /// The XDMF (version 3) text.
 pub fn text(d: &Description) -> String {
     let mut x = String::from("<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n");
