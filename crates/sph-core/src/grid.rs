@@ -99,9 +99,17 @@ impl<const D: usize> Grid<D> {
         idx
     }
 
+    /// Frees the cells' buffers, for a grid that is not read again before its next build.
+    pub fn release(&mut self) {
+        self.cell_start = Vec::new();
+        self.entries = Vec::new();
+        self.cell_of = Vec::new();
+    }
+
     /// Sorts the particles at `pos` into cells (a counting sort, stable in particle index).
     pub fn build(&mut self, pos: &[Vector<D>]) {
         let n = pos.len();
+        self.cell_start.resize(self.dims.iter().product::<usize>() + 1, 0);
         self.cell_of.resize(n, 0);
         let mut cell_of = std::mem::take(&mut self.cell_of);
         let this = &*self;

@@ -470,6 +470,15 @@ impl<const D: usize> Simulation<D> {
             s.grid.build(&p.pos);
             s.probes.sample(p, &s.grid, n_fluid, time);
         });
+        self.release_grid();
+    }
+
+    /// Frees the cell grid's buffers where the Verlet lists serve the pair loop: the grid is
+    /// then built only to sort the particles and sample the probes.
+    pub(crate) fn release_grid(&mut self) {
+        if self.s.neighbours.is_some() {
+            self.s.grid.release();
+        }
     }
 
     /// The case's probes.
@@ -898,6 +907,7 @@ impl<const D: usize> Simulation<D> {
         if let Some(lists) = &mut self.s.neighbours {
             lists.invalidate();
         }
+        self.release_grid();
     }
 
     /// What summary.json holds now.

@@ -428,6 +428,7 @@ impl<const D: usize> Simulation<D> {
             .map(|(k, (&c, r))| (r.group, c, r.id, k as u32))
             .collect();
         order.sort_unstable();
+        self.release_grid();
         let mine: Vec<Record<D>> = order.iter().map(|o| mine[o.3 as usize]).collect();
         let mut out: Vec<Bytes> = (0..comm.size()).map(|_| Bytes::default()).collect();
         let mut send_records: Vec<Vec<usize>> = vec![Vec::new(); comm.size()];
