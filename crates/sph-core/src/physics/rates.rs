@@ -478,12 +478,17 @@ mod tests {
     fn assert_close(lists: &(Vec<f64>, Vec<Vector<2>>, Evaluation), cells: &(Vec<f64>, Vec<Vector<2>>, Evaluation)) {
         assert_eq!(lists.2.interactions, cells.2.interactions, "pair count");
         assert!(cells.2.gathered);
-        let scale_rho = cells.0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let scale_acc = cells.1.iter().fold(0.0f64, |m, x| m.max(x.norm()));
-        for (i, (a, b)) in lists.0.iter().zip(&cells.0).enumerate() {
+        assert_rates_match(&lists.0, &lists.1, cells);
+    }
+
+    /// `drho` and `acc` agree with the first as many of `want`'s to 1e-12 of its largest.
+    fn assert_rates_match(drho: &[f64], acc: &[Vector<2>], want: &(Vec<f64>, Vec<Vector<2>>, Evaluation)) {
+        let scale_rho = want.0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let scale_acc = want.1.iter().fold(0.0f64, |m, x| m.max(x.norm()));
+        for (i, (a, b)) in drho.iter().zip(&want.0).enumerate() {
             assert!((a - b).abs() <= 1e-12 * scale_rho, "drho of {i}: {a} vs {b}");
         }
-        for (i, (a, b)) in lists.1.iter().zip(&cells.1).enumerate() {
+        for (i, (a, b)) in acc.iter().zip(&want.1).enumerate() {
             assert!((a - b).norm() <= 1e-12 * scale_acc, "acc of {i}: {a} vs {b}");
         }
     }
@@ -536,12 +541,7 @@ mod tests {
         let e = r.compute(&p, Neighbours::Lists(&halo), n_fluid, &mut Scratch::default(), &mut drho, &mut acc);
         assert!(!e.gathered);
         let [whole, _] = both(&p, n_fluid, domain);
-        let scale_rho = whole.0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let scale_acc = whole.1.iter().fold(0.0f64, |m, x| m.max(x.norm()));
-        for a in 0..n_own {
-            assert!((drho[a] - whole.0[a]).abs() <= 1e-12 * scale_rho, "drho of {a}");
-            assert!((acc[a] - whole.1[a]).norm() <= 1e-12 * scale_acc, "acc of {a}");
-        }
+        assert_rates_match(&drho[..n_own], &acc[..n_own], &whole);
         assert!(drho[n_own..n_fluid].iter().all(|&d| d == 0.0) && acc[n_own..].iter().all(|a| a.norm() == 0.0));
         assert_eq!(drho[n_fluid..], whole.0[n_fluid..], "the walls gather as before");
     }

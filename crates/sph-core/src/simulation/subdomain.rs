@@ -20,9 +20,9 @@
 //! Observations over the whole scene are reductions (dt, monitors, errors) or gathers of
 //! every process's own particles (probe samples, profiles, background grid, checkpoints).
 
-use super::{EARLIER, Earlier, Simulation};
 use std::time::Instant;
 
+use super::{EARLIER, Earlier, Simulation};
 use crate::checkpoint::Checkpoint;
 use crate::decomposition::{self, Bounds, Communicator, Serial};
 use crate::kernel::{Kernel, Quartic};
