@@ -83,10 +83,17 @@ impl<const D: usize> Serialize for EarlierView<'_, D> {
 
 impl<const D: usize> Simulation<D> {
     /// Writes the checkpoint of the run now to `path`, its particles and rates serialised from
-    /// the state itself rather than from a copy; collective where the run is split.
+    /// the state itself rather than from a copy; collective where the run is split, and written
+    /// by process 0, which alone holds the gathered state.
     pub fn write_checkpoint(&self, case: &str, path: &Path) -> Result<()> {
         match self.sub {
-            Some(_) => self.merged_checkpoint(case).write(path),
+            Some(_) => {
+                let merged = self.merged_checkpoint(case);
+                match super::subdomain::comm_of(&self.sub).rank() {
+                    0 => merged.write(path),
+                    _ => Ok(()),
+                }
+            }
             None => self.checkpoint_view(case).write(path),
         }
     }
