@@ -5,7 +5,9 @@
 //! their lattice (low Reynolds number):
 //!
 //! - on a particle arrangement, the Laplacian Σ_b V_b 2 F'_ab (uₐ − u_b), F' = F r²/(r² + η²)
-//!   (F = (1/r) dW/dr), is M:∇∇u with the moment M = −Σ_b V_b F'_ab r_ab r_abᵀ, which is the
+//!   (F = (1/r) dW/dr, V_b = m_b (1/ρₐ + 1/ρ_b)/2 as in the Morris term; with m_b/ρ_b the
+//!   rows' small density differences raise Poiseuille's l2_rel at L/50 and Re = 0.01 from
+//!   3.0·10⁻⁷ to 3.5·10⁻⁷), is M:∇∇u with the moment M = −Σ_b V_b F'_ab r_ab r_abᵀ, which is the
 //!   identity only in the continuum (1.0024 I on a square lattice with h = 1.2 Δx, anisotropic
 //!   once the rows slide). Each pair's weight is therefore multiplied by 1 + r̂ᵀ B r̂, with the
 //!   symmetric B of each particle solving −Σ_b V_b F'_ab (1 + r̂ᵀ B r̂) r_ab r_abᵀ = I, and
@@ -19,7 +21,7 @@
 //!   u_b = u_w − α d_b + γ d_b². Where the fit is ill-posed (its normal matrix's determinant
 //!   below 10⁻³ of its diagonal's product), Morris's continuation is used.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Matrix3, SMatrix, SVector};
 use rayon::prelude::*;
 
 use super::Pair;
@@ -34,6 +36,31 @@ const MAX_CORRECTION: f64 = 0.1;
 /// Unknowns of B in up to three dimensions (its upper triangle), and the index pairs they hold.
 const K: usize = 6;
 const ENTRIES: [(usize, usize); K] = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)];
+
+/// The upper triangle (i ≤ j) of a K × K matrix on those entries, two dimensions' first.
+const UPPER: [(usize, usize); 21] = [
+    (0, 0),
+    (0, 1),
+    (0, 2),
+    (1, 1),
+    (1, 2),
+    (2, 2),
+    (0, 3),
+    (0, 4),
+    (0, 5),
+    (1, 3),
+    (1, 4),
+    (1, 5),
+    (2, 3),
+    (2, 4),
+    (2, 5),
+    (3, 3),
+    (3, 4),
+    (3, 5),
+    (4, 4),
+    (4, 5),
+    (5, 5),
+];
 
 /// What the viscous term needs of a fluid particle, set before each evaluation of the rates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,6 +88,7 @@ impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
         let radius = self.kernel.radius();
         let (r_max2, eta2) = (radius * radius, self.eta2);
         let n = D * (D + 1) / 2;
+        let n_upper = n * (n + 1) / 2;
         let p = &*particles;
         let fits: Vec<WallFit<D>> = (0..n_fluid)
             .into_par_iter()
@@ -75,8 +103,9 @@ impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
                     .map(|(k, w)| (k, w.distance(&x)))
                     .filter(|&(_, d)| d > 0.0 && d < radius)
                     .min_by(|l, r| l.1.total_cmp(&r.1));
-                // the moment M and the map B ↦ −Σ V F' (r̂ᵀ B r̂) r rᵀ on the entries of B
-                let (mut moment, mut map) = (SVector::<f64, K>::zeros(), SMatrix::<f64, K, K>::zeros());
+                // the moment M = Σ c r rᵀ and the fourth moments Σ (c/r²) (r rᵀ) ⊗ (r rᵀ), on the
+                // entries of B's upper triangle (c = −V F' of the pair)
+                let (mut moment, mut fourth) = (SVector::<f64, K>::zeros(), [0.0; UPPER.len()]);
                 // Σ w s², Σ w s³, Σ w s⁴ and Σ w s u, Σ w s² u, a itself included
                 let (mut m2, mut m3, mut m4) = (0.0, 0.0, 0.0);
                 let (mut r1, mut r2) = (Vector::<D>::zeros(), Vector::<D>::zeros());
@@ -91,32 +120,41 @@ impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
                 if let Some((k, d_a)) = near {
                     add(d_a, p.vel[a] - self.planes[k].velocity, self.kernel.w(0.0));
                 }
-                neighbours.for_each(a, &p.pos, |b, r_ab, rr| {
-                    if rr >= r_max2 {
-                        return;
-                    }
-                    let r = rr.sqrt();
-                    let weight = -p.mass[b] / p.rho[b] * self.kernel.grad_factor(r) * rr / (rr + eta2);
-                    for (i, &(k, l)) in ENTRIES[..n].iter().enumerate() {
-                        let rkl = weight * r_ab[k] * r_ab[l];
-                        moment[i] += rkl;
-                        for (j, &(m, q)) in ENTRIES[..n].iter().enumerate() {
-                            let twice = if m == q { 1.0 } else { 2.0 };
-                            map[(i, j)] += rkl * twice * r_ab[m] * r_ab[q] / rr;
+                // inlined: a call per neighbour would keep the sums in memory
+                neighbours.for_each(
+                    a,
+                    &p.pos,
+                    #[inline(always)]
+                    |b, r_ab, rr| {
+                        if rr >= r_max2 {
+                            return;
                         }
-                    }
-                    if let (Some((k, d_a)), Kind::Fluid) = (near, p.kind[b]) {
-                        let w = &self.planes[k];
-                        add(d_a - r_ab.dot(&w.normal), p.vel[b] - w.velocity, self.kernel.w(r));
-                    }
-                });
+                        let r = rr.sqrt();
+                        // the Morris term's volume m_b (1/ρₐ + 1/ρ_b)/2, in one division; at r = 0
+                        // (coincident particles) c is not finite and B is zero
+                        let (rho_a, rho_b) = (p.rho[a], p.rho[b]);
+                        let c = -p.mass[b] * self.kernel.dw_dr(r) * (rho_a + rho_b) / (2.0 * r * rho_a * rho_b * (rr + eta2));
+                        let mut rkl = [0.0; K];
+                        for (i, &(k, l)) in ENTRIES[..n].iter().enumerate() {
+                            rkl[i] = r_ab[k] * r_ab[l];
+                            moment[i] += c * rr * rkl[i];
+                        }
+                        for (f, &(i, j)) in fourth.iter_mut().zip(&UPPER[..n_upper]) {
+                            *f += c * rkl[i] * rkl[j];
+                        }
+                        if let (Some((k, d_a)), Kind::Fluid) = (near, p.kind[b]) {
+                            let w = &self.planes[k];
+                            add(d_a - r_ab.dot(&w.normal), p.vel[b] - w.velocity, self.kernel.w(r));
+                        }
+                    },
+                );
                 let det = m2 * m4 - m3 * m3;
                 let (plane, slope, curvature) = match near {
                     Some((k, _)) if det > 1e-3 * m2 * m4 => (k as u32, (r1 * m4 - r2 * m3) / det, (r2 * m2 - r1 * m3) / det),
                     _ => (NO_PLANE, Vector::zeros(), Vector::zeros()),
                 };
                 WallFit {
-                    correction: self.correction(moment, map, n),
+                    correction: correction(moment, &fourth, n),
                     plane,
                     slope,
                     curvature,
@@ -125,35 +163,50 @@ impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
             .collect();
         particles.wall_fit = fits;
     }
+}
 
-    /// B from M and the map: map · B = I − M, B scaled to norm ≤ [`MAX_CORRECTION`]; zero where
-    /// the map is singular.
-    fn correction(&self, moment: SVector<f64, K>, mut map: SMatrix<f64, K, K>, n: usize) -> SMatrix<f64, D, D> {
-        let mut rhs = -moment;
-        for (i, &(k, l)) in ENTRIES[..n].iter().enumerate() {
-            if k == l {
-                rhs[i] += 1.0;
-            }
-        }
-        for i in n..K {
-            map[(i, i)] = 1.0;
-        }
-        let mut b = SMatrix::<f64, D, D>::zeros();
-        if let Some(x) = map.lu().solve(&rhs) {
-            for (i, &(k, l)) in ENTRIES[..n].iter().enumerate() {
-                b[(k, l)] = x[i];
-                b[(l, k)] = x[i];
-            }
-        }
-        let norm = b.norm();
-        if !norm.is_finite() {
-            return SMatrix::zeros();
-        }
-        if norm > MAX_CORRECTION {
-            b *= MAX_CORRECTION / norm;
-        }
-        b
+/// B from M and the fourth moments: Σ_j map(i, j) B_j = (I − M)_i, where
+/// map(i, j) = fourth(i, j) × (2 if B_j is off the diagonal, else 1) (B_j counted on both sides
+/// of the diagonal), B scaled to norm ≤ [`MAX_CORRECTION`]; zero where the map is singular.
+fn correction<const D: usize>(moment: SVector<f64, K>, upper: &[f64; UPPER.len()], n: usize) -> SMatrix<f64, D, D> {
+    let mut fourth = SMatrix::<f64, K, K>::identity();
+    for (&f, &(i, j)) in upper.iter().zip(&UPPER[..n * (n + 1) / 2]) {
+        fourth[(i, j)] = f;
+        fourth[(j, i)] = f;
     }
+    // map · B = fourth · y with y_j = B_j × (2 or 1): fourth is symmetric (its upper triangle
+    // summed), positive definite where the support is full
+    let mut rhs = -moment;
+    for (i, &(k, l)) in ENTRIES[..n].iter().enumerate() {
+        if k == l {
+            rhs[i] += 1.0;
+        }
+    }
+    let y = if n == 3 {
+        let m: Matrix3<f64> = fourth.fixed_view::<3, 3>(0, 0).into_owned();
+        m.try_inverse().map(|inv| {
+            let y = inv * rhs.fixed_rows::<3>(0);
+            SVector::<f64, K>::from_fn(|i, _| if i < 3 { y[i] } else { 0.0 })
+        })
+    } else {
+        fourth.cholesky().map(|c| c.solve(&rhs))
+    };
+    let mut b = SMatrix::<f64, D, D>::zeros();
+    if let Some(y) = y {
+        for (i, &(k, l)) in ENTRIES[..n].iter().enumerate() {
+            let x = if k == l { y[i] } else { y[i] / 2.0 };
+            b[(k, l)] = x;
+            b[(l, k)] = x;
+        }
+    }
+    let norm = b.norm();
+    if !norm.is_finite() {
+        return SMatrix::zeros();
+    }
+    if norm > MAX_CORRECTION {
+        b *= MAX_CORRECTION / norm;
+    }
+    b
 }
 
 /// The pair weight 1 + r̂ᵀ B r̂.
