@@ -115,7 +115,8 @@ fn three_dimensional_poiseuille_matches_the_2d_run() {
 #[test]
 fn poiseuille_at_re_001_follows_the_series_at_l20() {
     // Re = U₀L/ν = 0.01 (ν = 0.01, F = 8νU₀, U₀ = 10⁻⁴), L/20, to L²/ν, where the particles stay
-    // on their lattice: 2.1e-6 (Morris's linear no-slip continuation: 3.0e-3)
+    // on their lattice, with the default (quadratic) no-slip: 1.39e-6 (Morris's linear
+    // continuation: 3.0e-3; the fit's volumes m_b/ρ_b instead of the Morris term's: 1.51e-6)
     let o = [
         ("particles.spacing", "0.05"),
         ("fluid.viscosity", "0.01"),
@@ -124,9 +125,8 @@ fn poiseuille_at_re_001_follows_the_series_at_l20() {
         ("time.t_end", "100.0"),
         ("reference.times", "[100.0]"),
         ("averaging.t_start", "100.0"),
-        ("walls.no_slip", "\"quadratic\""),
     ];
     let errs = errors("poiseuille.toml", &o);
     assert_eq!(errs.len(), 1);
-    assert!(errs[0].1 < 2e-5, "l2_rel {:.3e} at t = L²/ν", errs[0].1);
+    assert!(errs[0].1 < 1.45e-6, "l2_rel {:.3e} at t = L²/ν", errs[0].1);
 }

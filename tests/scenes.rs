@@ -256,3 +256,22 @@ fn the_new_cases_give_the_same_bits_on_any_thread_count_and_resumed() {
         assert_eq!(one, steps(3, Some(27)), "{file}: resumed at step 27 on 3 threads");
     }
 }
+
+#[test]
+fn fixed_walls_take_the_quadratic_no_slip_where_it_serves() {
+    let passes = |file: &str, o: &[(&str, &str)]| AnySimulation::new(&case(file, o), "x").unwrap().summary().passes;
+    let has = |passes: Vec<String>, name: &str| passes.iter().any(|p| p == name);
+    // a channel between two faces of a container, a cavity under a sliding lid
+    assert!(has(passes("poiseuille.toml", &[]), "quadratic_no_slip"));
+    assert!(has(passes("lid_driven_cavity.toml", &[]), "quadratic_no_slip"));
+    // beside a solid, with the Monaghan term or without viscosity: Morris's continuation
+    assert!(has(passes("cylinder.toml", &[]), "morris_no_slip"));
+    assert!(has(
+        passes("poiseuille.toml", &[("fluid.viscous_term", "\"monaghan\"")]),
+        "morris_no_slip"
+    ));
+    assert!(has(
+        passes("lid_driven_cavity.toml", &[("fluid.viscosity", "0.0")]),
+        "morris_no_slip"
+    ));
+}

@@ -241,13 +241,15 @@ pub enum Walls {
         /// Number of layers (default: enough to fill the kernel support).
         #[serde(default)]
         layers: Option<usize>,
-        /// Velocity the viscous term sees at wall particles: "morris" (extrapolated linearly
-        /// through the wall, Morris et al. 1997; default), "quadratic" (each fluid particle's
+        /// Velocity the viscous term sees at wall particles: "quadratic" (each fluid particle's
         /// quadratic fit of its neighbours' velocity continued through the wall, with the
         /// viscous sum normalised by its lattice moment, see [`crate::physics::quadratic_wall`];
-        /// containers' flat faces only) or "wall" (the wall's own velocity).
+        /// containers' flat faces only), "morris" (extrapolated linearly through the wall,
+        /// Morris et al. 1997) or "wall" (the wall's own velocity). Default: "quadratic" where
+        /// it serves (a viscous fluid with the Morris term, walls that are containers' faces
+        /// keeping their place), else "morris".
         #[serde(default)]
-        no_slip: NoSlipModel,
+        no_slip: Option<NoSlipModel>,
         /// Upper bound of Morris's extrapolation factor β (default 6: exact on the initial lattice).
         #[serde(default = "default_beta_max")]
         beta_max: f64,
@@ -297,7 +299,7 @@ impl Default for Walls {
     fn default() -> Self {
         Self::FixedParticles {
             layers: None,
-            no_slip: NoSlipModel::default(),
+            no_slip: None,
             beta_max: default_beta_max(),
             suction: None,
             pressure: WallPressure::default(),
@@ -391,11 +393,10 @@ pub enum WallPressure {
 }
 
 /// How fixed wall particles enter the viscous term.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum NoSlipModel {
     Quadratic,
-    #[default]
     Morris,
     Wall,
 }

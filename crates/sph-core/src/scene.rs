@@ -160,11 +160,25 @@ fn layers(walls: &Walls, radius: f64, dx: f64) -> Option<usize> {
     }
 }
 
+/// Whether a boundary moves other than along its own faces (a piston, a solid that moves).
+fn moves_across<const D: usize>(b: &Boundary<D>) -> bool {
+    b.motion
+        .is_some_and(|m| b.solid() || b.planes().iter().any(|p| p.normal.dot(&m.direction()).abs() > 0.0))
+}
+
+/// The no-slip model of fixed wall particles where the case leaves `walls.no_slip` out: the
+/// quadratic fit where it serves (a viscous fluid with the Morris term, and every boundary a
+/// container's faces that keep their place), else Morris's continuation.
+fn default_no_slip<const D: usize>(case: &Case, boundaries: &[Boundary<D>]) -> NoSlipModel {
+    let serves = case.fluid.viscosity > 0.0
+        && case.fluid.viscous_term == ViscousTerm::Morris
+        && boundaries.iter().all(|b| !b.solid() && !moves_across(b));
+    if serves { NoSlipModel::Quadratic } else { NoSlipModel::Morris }
+}
+
 /// Refuses a wall treatment that cannot serve a boundary, naming the key.
 fn check_treatment<const D: usize>(case: &Case, b: &Boundary<D>) -> Result<()> {
-    let moves_across = b
-        .motion
-        .is_some_and(|m| b.solid() || b.planes().iter().any(|p| p.normal.dot(&m.direction()).abs() > 0.0));
+    let moves_across = moves_across(b);
     let refuse = |key: &str, value: &str, why: String| Err(Error::invalid(key, value, why));
     match treatment(case, &b.name)? {
         Walls::Mirror { .. } if b.solid() => refuse(
@@ -186,7 +200,7 @@ fn check_treatment<const D: usize>(case: &Case, b: &Boundary<D>) -> Result<()> {
             ),
         ),
         Walls::FixedParticles {
-            no_slip: NoSlipModel::Morris,
+            no_slip: None | Some(NoSlipModel::Morris),
             ..
         } if moves_across => refuse(
             "walls.no_slip",
@@ -587,7 +601,7 @@ fn wall_passes<const D: usize>(
                 beta_max: *beta_max,
                 min_distance: 0.5 * dx,
             };
-            match model {
+            match model.unwrap_or_else(|| default_no_slip(case, boundaries)) {
                 NoSlipModel::Quadratic => {
                     if let Some(b) = boundaries.iter().find(|b| b.solid()) {
                         return Err(Error::invalid(
