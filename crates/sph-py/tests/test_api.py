@@ -261,7 +261,9 @@ def test_ctrl_c_interrupts_a_run(couette):
     # a run of minutes, interrupted half a second in; it can go on afterwards
     script = textwrap.dedent(
         f"""
-        import sys, sph_py
+        import signal, sys, sph_py
+        # Python leaves SIGINT ignored where it starts so, as a shell's background jobs do
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         sim = sph_py.Simulation.from_file({str(couette)!r}, {{"particles.spacing": 0.05}})
         print("running", flush=True)
         try:
