@@ -103,8 +103,8 @@ impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
                     .map(|(k, w)| (k, w.distance(&x)))
                     .filter(|&(_, d)| d > 0.0 && d < radius)
                     .min_by(|l, r| l.1.total_cmp(&r.1));
-                // the moment M = Σ c r rᵀ and the fourth moments Σ (c/r²) (r rᵀ) ⊗ (r rᵀ), on the
-                // entries of B's upper triangle (c = −V F' of the pair)
+                // the moment M = Σ c r² r rᵀ and the fourth moments Σ c (r rᵀ) ⊗ (r rᵀ), on the
+                // entries of B's upper triangle (c = −V F'/r² of the pair)
                 let (mut moment, mut fourth) = (SVector::<f64, K>::zeros(), [0.0; UPPER.len()]);
                 // Σ w s², Σ w s³, Σ w s⁴ and Σ w s u, Σ w s² u, a itself included
                 let (mut m2, mut m3, mut m4) = (0.0, 0.0, 0.0);
@@ -120,6 +120,7 @@ impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
                 if let Some((k, d_a)) = near {
                     add(d_a, p.vel[a] - self.planes[k].velocity, self.kernel.w(0.0));
                 }
+                let rho_a = p.rho[a];
                 // inlined: a call per neighbour would keep the sums in memory
                 neighbours.for_each(
                     a,
@@ -132,7 +133,7 @@ impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
                         let r = rr.sqrt();
                         // the Morris term's volume m_b (1/ρₐ + 1/ρ_b)/2, in one division; at r = 0
                         // (coincident particles) c is not finite and B is zero
-                        let (rho_a, rho_b) = (p.rho[a], p.rho[b]);
+                        let rho_b = p.rho[b];
                         let c = -p.mass[b] * self.kernel.dw_dr(r) * (rho_a + rho_b) / (2.0 * r * rho_a * rho_b * (rr + eta2));
                         let mut rkl = [0.0; K];
                         for (i, &(k, l)) in ENTRIES[..n].iter().enumerate() {
