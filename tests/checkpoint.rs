@@ -104,6 +104,16 @@ fn a_three_dimensional_channel_resumes_bit_for_bit() {
 }
 
 #[test]
+fn a_three_dimensional_dam_break_resumes_bit_for_bit() {
+    // the fluid sorted by its tiles, whose runs go with the checkpoint
+    let c = case("dam_break_3d.toml", &[("particles.spacing", "0.04"), ("time.t_end", "0.02")]);
+    let mut sim = AnySimulation::new(&c, "test").unwrap();
+    sim.run(f64::INFINITY, Some(30), |_| true);
+    assert_eq!(sim.summary().gathers, 0, "the tiles hold the pairs");
+    resumes_bit_for_bit(&c, 37);
+}
+
+#[test]
 fn dam_break_with_probe_and_walls_resumes_bit_for_bit() {
     let c = case("dam_break.toml", &[("particles.spacing", "0.005715"), ("time.t_end", "0.05")]);
     resumes_bit_for_bit(&c, 137);

@@ -75,6 +75,9 @@ pub struct Checkpoint<P = ParticleState, E = EarlierRates> {
     /// flattened).
     #[serde(default)]
     pub(crate) earlier_rates: E,
+    /// The tiles the fluid is sorted by, where it is ([`crate::tiles`]).
+    #[serde(default)]
+    pub(crate) tiles: Option<crate::tiles::Tiles>,
 }
 
 /// Particle fields, vectors flattened (N × dimension).

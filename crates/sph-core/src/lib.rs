@@ -67,6 +67,7 @@ pub mod reference;
 pub mod report;
 pub mod scene;
 pub mod simulation;
+pub mod tiles;
 
 pub use checkpoint::Checkpoint;
 pub use config::Case;

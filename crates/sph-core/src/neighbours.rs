@@ -17,6 +17,7 @@ use rayon::prelude::*;
 use crate::domain::Domain;
 use crate::grid::Grid;
 use crate::particles::Vector;
+use crate::tiles::Tiles;
 
 /// Particles per rayon task of a build.
 const CHUNK: usize = 2048;
@@ -32,6 +33,8 @@ struct Chunk {
     entries: Vec<u32>,
     /// The largest b − a over the chunk's candidate pairs a < b < split.
     span: usize,
+    /// Whether the tiles hold every candidate pair a < b < split of the chunk.
+    tiled: bool,
 }
 
 /// The neighbour lists of a set of particles.
@@ -53,6 +56,8 @@ pub struct NeighbourList<const D: usize> {
     /// The positions at the last build (empty before the first, or after [`Self::invalidate`]).
     built_at: Vec<Vector<D>>,
     builds: u64,
+    /// The fluid's tiles for the pair-once sum in 3D, set where the particles are sorted by them.
+    tiles: Option<Tiles>,
 }
 
 impl<const D: usize> NeighbourList<D> {
@@ -69,6 +74,7 @@ impl<const D: usize> NeighbourList<D> {
             fluid,
             built_at: Vec::new(),
             builds: 0,
+            tiles: None,
         }
     }
 
@@ -91,12 +97,28 @@ impl<const D: usize> NeighbourList<D> {
     /// first `split` of them taking their pairs once) and walls: the next update rebuilds them.
     pub fn renumber(&mut self, split: usize, fluid: usize) {
         (self.split, self.fluid) = (split, fluid);
+        self.set_tiles(None);
+    }
+
+    /// Takes the tiles the fluid is now sorted by (or none), and forgets the lists.
+    pub fn set_tiles(&mut self, tiles: Option<Tiles>) {
+        self.tiles = tiles.filter(|t| t.fluid() == self.split);
         self.invalidate();
+    }
+
+    /// The fluid's tiles, if it is sorted by them.
+    pub fn tiles(&self) -> Option<&Tiles> {
+        self.tiles.as_ref()
     }
 
     /// The particles below this index take each pair among them once.
     pub fn split(&self) -> usize {
         self.split
+    }
+
+    /// The support the lists find neighbours within.
+    pub fn radius(&self) -> f64 {
+        self.radius2.sqrt()
     }
 
     /// How many times the lists have been built.
@@ -125,7 +147,7 @@ impl<const D: usize> NeighbourList<D> {
     fn build(&mut self, pos: &[Vector<D>]) {
         self.grid.build(pos);
         let grid = &self.grid;
-        let (split, fluid) = (self.split, self.fluid);
+        let (split, fluid, tiles) = (self.split, self.fluid, self.tiles.as_ref());
         self.chunks.resize_with(pos.len().div_ceil(CHUNK), Chunk::default);
         self.chunks
             .par_iter_mut()
@@ -136,6 +158,7 @@ impl<const D: usize> NeighbourList<D> {
                 chunk.above.clear();
                 chunk.entries.clear();
                 chunk.span = 0;
+                chunk.tiled = true;
                 chunk.starts.reserve_exact(xs.len() + 1);
                 chunk.above.reserve_exact(xs.len());
                 chunk.starts.push(0);
@@ -156,6 +179,10 @@ impl<const D: usize> NeighbourList<D> {
                         let last = row.partition_point(|&b| (b as usize) < split);
                         if last > below {
                             chunk.span = chunk.span.max(row[last - 1] as usize - a);
+                        }
+                        if let Some(t) = tiles {
+                            let writes = t.writes(t.tile_of(a));
+                            chunk.tiled &= row[below..last].iter().all(|&b| Tiles::holds(&writes, b as usize));
                         }
                     }
                     chunk.above.push((start + below) as u32);
@@ -192,6 +219,25 @@ impl<const D: usize> NeighbourList<D> {
             })
             .max()
             .unwrap_or(0)
+    }
+
+    /// Whether the fluid's tiles hold every pair a < b < split within the support at `pos`
+    /// ([`crate::tiles`]): at once where they hold every candidate pair of the lists, else by a
+    /// sweep of the pairs. False without tiles.
+    pub fn tiles_hold(&self, pos: &[Vector<D>]) -> bool {
+        let Some(t) = &self.tiles else { return false };
+        if self.chunks.iter().all(|c| c.tiled) {
+            return true;
+        }
+        (0..self.split.min(self.built_at.len()))
+            .into_par_iter()
+            .with_min_len(4096)
+            .all(|a| {
+                let writes = t.writes(t.tile_of(a));
+                let mut held = true;
+                self.for_each_above(a, pos, |b, _, _| held &= b >= self.split || Tiles::holds(&writes, b));
+                held
+            })
     }
 
     /// Calls `f(b, xₐ − x_b, |xₐ − x_b|²)` for every particle `b ≠ a` within the support of

@@ -35,6 +35,7 @@ use crate::report::{
     Counts, Crossing, ErrorRecord, ErrorSums, MAX_CROSSINGS, ProbeSummary, Profile, ProfileRow, Status, StepStats, Summary,
 };
 use crate::scene::boundaries::{Boundary, Motion};
+use crate::tiles::TileLayout;
 
 /// How dt is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -339,6 +340,10 @@ impl<const D: usize> Simulation<D> {
     /// One step, not past `until` nor the next reference time.
     fn step_to(&mut self, until: f64) {
         if self.steps == 0 {
+            if D == 3 && self.sub.is_none() && self.s.neighbours.as_ref().is_some_and(|l| l.tiles().is_none()) {
+                // the pair-once sum takes tiles from the first step on
+                self.reorder();
+            }
             self.probe();
             self.report_taylor_green();
         }
@@ -887,15 +892,23 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Sorts the fluid, the moving walls and the walls that stay, each group on its own, by
-    /// their cell.
+    /// their cell; in 3D with Verlet lists the fluid by its tile first ([`crate::tiles`]).
     fn reorder(&mut self) {
         let (nf, nm, nr) = (self.s.n_fluid, self.s.n_moving, self.n_real);
         self.s.particles.truncate(nr);
         self.s.grid.build(&self.s.particles.pos);
         let cells = self.s.grid.cell_of();
+        let layout = (self.s.neighbours.as_ref())
+            .filter(|_| D == 3)
+            .map(|lists| TileLayout::new(&self.s.domain, self.s.margin, lists.radius()));
+        let tile_of: Vec<u32> = layout.map_or_else(Vec::new, |l| self.s.particles.pos[..nf].iter().map(|x| l.tile(x)).collect());
         for (start, end) in [(0, nf), (nf, nm), (nm, nr)] {
             let mut order: Vec<usize> = (start..end).collect();
-            order.sort_by_key(|&i| cells[i]);
+            if start == 0 && layout.is_some() {
+                order.sort_by_key(|&i| (tile_of[i], cells[i]));
+            } else {
+                order.sort_by_key(|&i| cells[i]);
+            }
             self.s.particles.permute(start, &order);
             for e in &mut self.earlier {
                 permute(&mut e.drho, start, &order);
@@ -904,8 +917,10 @@ impl<const D: usize> Simulation<D> {
                 }
             }
         }
+        let pos = &self.s.particles.pos;
+        let tiles = layout.map(|l| l.tiles(&pos[..nf].iter().map(|x| l.tile(x)).collect::<Vec<_>>()));
         if let Some(lists) = &mut self.s.neighbours {
-            lists.invalidate();
+            lists.set_tiles(tiles);
         }
         self.release_grid();
     }

@@ -30,6 +30,7 @@ use super::{Pair, Side};
 use crate::kernel::Kernel;
 use crate::neighbours::{NeighbourList, Neighbours};
 use crate::particles::{Particles, Vector};
+use crate::tiles::{PHASES, Tiles, carve};
 
 /// Computes the rates of change of a scene's particles.
 pub trait Rates<const D: usize>: Send + Sync {
@@ -127,6 +128,21 @@ impl<'a, const D: usize> Fields<'a, D> {
     }
 }
 
+/// Zeroes the rates a symmetric sum adds into.
+fn clear<const D: usize>(drho: &mut [f64], acc: &mut [Vector<D>]) {
+    drho.par_iter_mut().with_min_len(4096).for_each(|d| *d = 0.0);
+    acc.par_iter_mut().with_min_len(4096).for_each(|a| *a = Vector::zeros());
+}
+
+/// `pieces[i]` put at `slots[i]` (a permutation of 0..n).
+fn in_slots<T>(pieces: Vec<T>, slots: &[usize]) -> Vec<Option<T>> {
+    let mut placed: Vec<Option<T>> = (0..slots.len()).map(|_| None).collect();
+    for (piece, &slot) in pieces.into_iter().zip(slots) {
+        placed[slot] = Some(piece);
+    }
+    placed
+}
+
 /// Fluid particles per block of the symmetric sum: fixed by their number alone, about a
 /// sixteenth of them within [`MIN_BLOCK`, `MAX_BLOCK`], so that the number of blocks (and of
 /// units that can run at once, half of it) grows with the particle count past 16 · `MAX_BLOCK`.
@@ -185,17 +201,19 @@ where
         let f = Fields::new(particles, scratch);
         let (drho_fluid, drho_wall) = drho.split_at_mut(n_fluid);
         let acc = &mut acc[..n_fluid];
-        // pairs reaching a block or further would write outside the two blocks of a unit
-        let (pairs, n_own) = match neighbours {
+        let (fluid, gathered) = match neighbours {
             Neighbours::Lists(lists) => {
                 let n_own = lists.split().min(n_fluid);
-                (pair_block(lists, f.pos, n_own).map(|block| (lists, block)), n_own)
+                // pairs reaching a block or further would write outside the two blocks of a unit
+                match lists.tiles().filter(|_| lists.tiles_hold(f.pos)) {
+                    Some(tiles) => (self.tile_pairs(&f, lists, tiles, drho_fluid, acc), false),
+                    None => match pair_block(lists, f.pos, n_own) {
+                        Some(block) => (self.fluid_pairs(&f, lists, block, n_own, drho_fluid, acc), false),
+                        None => (self.fluid_rows(&f, neighbours, n_own, drho_fluid, acc), true),
+                    },
+                }
             }
-            Neighbours::Cells(_) => (None, n_fluid),
-        };
-        let (fluid, gathered) = match pairs {
-            Some((lists, block)) => (self.fluid_pairs(&f, lists, block, n_own, drho_fluid, acc), false),
-            None => (self.fluid_rows(&f, neighbours, n_own, drho_fluid, acc), true),
+            Neighbours::Cells(_) => (self.fluid_rows(&f, neighbours, n_fluid, drho_fluid, acc), true),
         };
         Evaluation {
             interactions: fluid + self.wall_rows(&f, neighbours, n_fluid, drho_wall),
@@ -301,8 +319,7 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
         N: NoSlip<D>,
     {
         let n_fluid = drho.len();
-        drho.par_iter_mut().with_min_len(4096).for_each(|d| *d = 0.0);
-        acc.par_iter_mut().with_min_len(4096).for_each(|a| *a = Vector::zeros());
+        clear(drho, acc);
         let mut count = 0;
         for phase in 0..2 {
             // the units of the phase: blocks phase, phase + 2, … each with the block after it
@@ -315,31 +332,123 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
                     let lo = skip + 2 * block * i;
                     let mut count = 0u64;
                     for a in lo..(lo + block).min(n_own) {
-                        let (va, side_a) = (f.vel[a], f.side(a));
-                        let (mut sum_rho, mut sum_acc) = (dr[a - lo], ac[a - lo]);
-                        lists.for_each_above(a, f.pos, |b, r_ab, r2| {
-                            let side_b = f.side(b);
-                            let pair = self.pair(r_ab, r2, va - f.vel[b], side_a, side_b);
-                            if b < n_fluid {
-                                let v_visc = self.no_slip.between_fluid(a, b, f.particles, &pair);
-                                let (c, d, k) = self.terms(&pair, &v_visc, f.p_rho2[a] + f.p_rho2[b]);
-                                sum_rho += side_b.m * (c + side_b.inv_rho * d);
-                                sum_acc += k * side_b.m;
-                                count += 1;
-                                if b < n_own {
-                                    dr[b - lo] += side_a.m * (c - side_a.inv_rho * d);
-                                    ac[b - lo] -= k * side_a.m;
-                                    count += 1;
-                                }
-                            } else {
-                                let (r, v) = self.one_sided(f, a, b, &pair);
-                                sum_rho += r;
-                                sum_acc += v;
-                                count += 1;
-                            }
+                        let sums = (dr[a - lo], ac[a - lo]);
+                        let (sum_rho, sum_acc) = self.row_above(f, lists, a, n_fluid, n_own, sums, &mut count, |b, r, v| {
+                            dr[b - lo] += r;
+                            ac[b - lo] -= v;
                         });
                         dr[a - lo] = sum_rho;
                         ac[a - lo] = sum_acc;
+                    }
+                    count
+                })
+                .sum::<u64>();
+        }
+        count
+    }
+
+    /// Fluid particle a's pairs with the particles above it in its list, added to a's `sums`
+    /// (dρₐ/dt, dvₐ/dt) and returned, each pair counted in `count`: a fluid neighbour b among
+    /// the first `n_own` takes its share through `other(b, dρ_b/dt, −dv_b/dt)`, the others
+    /// (a split run's halo, walls) act on a only.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn row_above<const D: usize>(
+        &self,
+        f: &Fields<'_, D>,
+        lists: &NeighbourList<D>,
+        a: usize,
+        n_fluid: usize,
+        n_own: usize,
+        sums: (f64, Vector<D>),
+        count: &mut u64,
+        mut other: impl FnMut(usize, f64, Vector<D>),
+    ) -> (f64, Vector<D>)
+    where
+        V: Viscosity<D>,
+        F: DensityDiffusion<D>,
+        N: NoSlip<D>,
+    {
+        let (va, side_a) = (f.vel[a], f.side(a));
+        let (mut sum_rho, mut sum_acc) = sums;
+        lists.for_each_above(a, f.pos, |b, r_ab, r2| {
+            let side_b = f.side(b);
+            let pair = self.pair(r_ab, r2, va - f.vel[b], side_a, side_b);
+            if b < n_fluid {
+                let v_visc = self.no_slip.between_fluid(a, b, f.particles, &pair);
+                let (c, d, k) = self.terms(&pair, &v_visc, f.p_rho2[a] + f.p_rho2[b]);
+                sum_rho += side_b.m * (c + side_b.inv_rho * d);
+                sum_acc += k * side_b.m;
+                *count += 1;
+                if b < n_own {
+                    other(b, side_a.m * (c - side_a.inv_rho * d), k * side_a.m);
+                    *count += 1;
+                }
+            } else {
+                let (r, v) = self.one_sided(f, a, b, &pair);
+                sum_rho += r;
+                sum_acc += v;
+                *count += 1;
+            }
+        });
+        (sum_rho, sum_acc)
+    }
+
+    /// Each pair of the fluid once, adding to both, by tiles ([`crate::tiles`]), which hold
+    /// every pair: the six phases run one after another, the tiles of a phase at once, each
+    /// writing only into its two runs; within a tile the pairs (a, b), a < b, are taken in
+    /// increasing a, then b. Each particle's sums are so taken in an order fixed by the tiles,
+    /// whatever the thread count. The walls act one-sided.
+    fn tile_pairs<const D: usize>(
+        &self,
+        f: &Fields<'_, D>,
+        lists: &NeighbourList<D>,
+        tiles: &Tiles,
+        drho: &mut [f64],
+        acc: &mut [Vector<D>],
+    ) -> u64
+    where
+        V: Viscosity<D>,
+        F: DensityDiffusion<D>,
+        N: NoSlip<D>,
+    {
+        let n_fluid = drho.len();
+        clear(drho, acc);
+        let mut count = 0;
+        for phase in 0..PHASES {
+            let units = tiles.units(phase);
+            let writes: Vec<[std::ops::Range<usize>; 2]> = units.iter().map(|&t| tiles.writes(t)).collect();
+            // the runs in index order, each with the unit and run it belongs to
+            let mut runs: Vec<(std::ops::Range<usize>, usize)> =
+                writes.iter().flatten().cloned().enumerate().map(|(i, r)| (r, i)).collect();
+            runs.sort_by_key(|(r, _)| (r.start, r.end));
+            let (ranges, slots): (Vec<_>, Vec<usize>) = runs.into_iter().unzip();
+            let mut rho_runs = in_slots(carve(drho, &ranges), &slots).into_iter();
+            let mut acc_runs = in_slots(carve(acc, &ranges), &slots).into_iter();
+            let mut jobs = Vec::with_capacity(units.len());
+            for (&t, w) in units.iter().zip(&writes) {
+                let mut next = || (rho_runs.next().flatten().unwrap(), acc_runs.next().flatten().unwrap());
+                jobs.push((t, w, next(), next()));
+            }
+            count += jobs
+                .into_par_iter()
+                .map(|(t, w, (own_rho, own_acc), (next_rho, next_acc))| {
+                    let mut count = 0u64;
+                    let [own, next] = w;
+                    for a in tiles.range(t) {
+                        let i = a - own.start;
+                        let sums = (own_rho[i], own_acc[i]);
+                        let (sum_rho, sum_acc) = self.row_above(f, lists, a, n_fluid, n_fluid, sums, &mut count, |b, r, v| {
+                            if b < own.end {
+                                own_rho[b - own.start] += r;
+                                own_acc[b - own.start] -= v;
+                            } else {
+                                next_rho[b - next.start] += r;
+                                next_acc[b - next.start] -= v;
+                            }
+                        });
+                        own_rho[i] = sum_rho;
+                        own_acc[i] = sum_acc;
                     }
                     count
                 })
@@ -389,6 +498,7 @@ mod tests {
     use crate::physics::diffusion::MolteniColagrossi;
     use crate::physics::viscosity::{Artificial, MorrisViscosity};
     use crate::physics::walls::WallVelocity;
+    use crate::tiles::TileLayout;
 
     const DX: f64 = 0.01;
 
@@ -435,14 +545,14 @@ mod tests {
         (p, n_fluid, domain)
     }
 
-    type Dam = PairRates<Quartic<2>, (MorrisViscosity, Artificial), MolteniColagrossi<2>, WallVelocity>;
+    type Dam<const D: usize> = PairRates<Quartic<D>, (MorrisViscosity, Artificial), MolteniColagrossi<D>, WallVelocity>;
 
-    fn rates() -> Dam {
+    fn rates<const D: usize>() -> Dam<D> {
         let h = 1.2 * DX;
         PairRates {
             kernel: Quartic::new(h),
             viscosity: (MorrisViscosity::new(1e-3), Artificial::new(0.05, 20.0, h)),
-            diffusion: MolteniColagrossi::new(0.1, h, 20.0, 1000.0, Vector::<2>::new(0.0, -9.81)),
+            diffusion: MolteniColagrossi::new(0.1, h, 20.0, 1000.0, Vector::<D>::from_fn(|k, _| if k == 1 { -9.81 } else { 0.0 })),
             no_slip: WallVelocity,
             eta2: crate::physics::eta2(h),
         }
@@ -454,18 +564,29 @@ mod tests {
     }
 
     /// Verlet lists of the particles, with the kernel's support and a skin of a tenth of it.
-    fn lists(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> NeighbourList<2> {
-        let radius = rates().kernel.radius();
+    fn lists<const D: usize>(p: &Particles<D>, n_fluid: usize, domain: Domain<D>) -> NeighbourList<D> {
+        let radius = rates::<D>().kernel.radius();
         let mut lists = NeighbourList::new(domain, radius, 0.1 * radius, radius, n_fluid);
         lists.update(&p.pos);
         lists
     }
 
     /// drho, acc and the count from the Verlet lists and from a cell sweep.
-    fn both(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> [(Vec<f64>, Vec<Vector<2>>, Evaluation); 2] {
-        let r = rates();
+    fn both(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> [Rated<2>; 2] {
+        both_with(p, n_fluid, domain, None)
+    }
+
+    type Rated<const D: usize> = (Vec<f64>, Vec<Vector<D>>, Evaluation);
+
+    /// As [`both`], the lists with `tiles`.
+    fn both_with<const D: usize>(p: &Particles<D>, n_fluid: usize, domain: Domain<D>, tiles: Option<Tiles>) -> [Rated<D>; 2] {
+        let r = rates::<D>();
         let radius = r.kernel.radius();
-        let lists = lists(p, n_fluid, domain);
+        let mut lists = lists(p, n_fluid, domain);
+        if tiles.is_some() {
+            lists.set_tiles(tiles);
+            lists.update(&p.pos);
+        }
         let mut grid = Grid::new(domain, radius, radius);
         grid.build(&p.pos);
         [Neighbours::Lists(&lists), Neighbours::Cells(&grid)].map(|n| {
@@ -475,14 +596,14 @@ mod tests {
         })
     }
 
-    fn assert_close(lists: &(Vec<f64>, Vec<Vector<2>>, Evaluation), cells: &(Vec<f64>, Vec<Vector<2>>, Evaluation)) {
+    fn assert_close<const D: usize>(lists: &Rated<D>, cells: &Rated<D>) {
         assert_eq!(lists.2.interactions, cells.2.interactions, "pair count");
         assert!(cells.2.gathered);
         assert_rates_match(&lists.0, &lists.1, cells);
     }
 
     /// `drho` and `acc` agree with the first as many of `want`'s to 1e-12 of its largest.
-    fn assert_rates_match(drho: &[f64], acc: &[Vector<2>], want: &(Vec<f64>, Vec<Vector<2>>, Evaluation)) {
+    fn assert_rates_match<const D: usize>(drho: &[f64], acc: &[Vector<D>], want: &Rated<D>) {
         let scale_rho = want.0.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let scale_acc = want.1.iter().fold(0.0f64, |m, x| m.max(x.norm()));
         for (i, (a, b)) in drho.iter().zip(&want.0).enumerate() {
@@ -532,7 +653,7 @@ mod tests {
         // pairs with them one-sided, and get the rates of the whole fluid; the halo gets none
         let (p, n_fluid, domain) = scene(120, false);
         let n_own = 100 * 120;
-        let r = rates();
+        let r = rates::<2>();
         let radius = r.kernel.radius();
         let mut halo = NeighbourList::new(domain, radius, 0.1 * radius, radius, n_fluid);
         halo.renumber(n_own, n_fluid);
@@ -554,6 +675,73 @@ mod tests {
         assert!(10_000_000usize.div_ceil(block_size(10_000_000)) >= 1280);
     }
 
+    /// A jittered cube of `n`³ fluid particles over two layers of wall particles, the fluid
+    /// sorted by its tiles as the run sorts it, and the tiles.
+    fn cube(n: usize) -> (Particles<3>, usize, Domain<3>, Tiles) {
+        let mut s: u64 = 7;
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let side = n as f64 * DX;
+        let domain = Domain {
+            lo: Vector::<3>::zeros(),
+            hi: Vector::<3>::repeat(side),
+            periodic: [false; 3],
+        };
+        let layout = TileLayout::new(&domain, 0.0, rates::<3>().kernel.radius());
+        let mut fluid = Vec::new();
+        for i in 0..n * n * n {
+            let cell = Vector::<3>::new((i % n) as f64, ((i / n) % n) as f64, (i / (n * n)) as f64);
+            let x = (cell + Vector::<3>::from_fn(|_, _| 0.5 + 0.3 * next())) * DX;
+            let v = Vector::<3>::new((7.0 * x[1]).sin(), 0.3 * (5.0 * x[0]).cos(), 0.2 * next());
+            fluid.push((layout.tile(&x), x, v, 1000.0 + 5.0 * next()));
+        }
+        fluid.sort_by_key(|f| f.0);
+        let mut p = Particles::<3>::default();
+        for &(_, x, v, rho) in &fluid {
+            p.push(Kind::Fluid, x, v, rho, 1000.0 * DX.powi(3), NO_PLANE);
+        }
+        let n_fluid = p.len();
+        for i in 0..2 * n * n {
+            let x = Vector::<3>::new((i % n) as f64 + 0.5, -((i / (n * n)) as f64 + 0.5), ((i / n) % n) as f64 + 0.5) * DX;
+            p.push(Kind::Wall, x, Vector::zeros(), 1000.0 + 2.0 * next(), 1000.0 * DX.powi(3), 0);
+        }
+        p.p = p.rho.iter().map(|r| 400.0 * (r - 1000.0) + 50.0).collect();
+        let tiles = layout.tiles(&fluid.iter().map(|f| f.0).collect::<Vec<_>>());
+        (p, n_fluid, domain, tiles)
+    }
+
+    #[test]
+    fn tiles_take_each_pair_once_in_3d() {
+        // 13 824 fluid particles in 6 × 6 tiles; in cell order their pairs reach too far in
+        // index for blocks, so without tiles the fluid gathers
+        let (p, n_fluid, domain, tiles) = cube(24);
+        assert!((0..PHASES).all(|phase| tiles.units(phase).len() >= 6));
+        let mut with = lists(&p, n_fluid, domain);
+        with.set_tiles(Some(tiles.clone()));
+        with.update(&p.pos);
+        assert!(with.tiles_hold(&p.pos));
+        assert!(both_with(&p, n_fluid, domain, None)[0].2.gathered);
+        let [lists, cells] = both_with(&p, n_fluid, domain, Some(tiles));
+        assert!(!lists.2.gathered);
+        assert_close(&lists, &cells);
+    }
+
+    #[test]
+    fn pairs_the_tiles_do_not_hold_fall_back() {
+        // two particles of the first and the last tile swap places: the tiles no longer hold
+        // their pairs, and the sum takes another way to the same rates
+        let (mut p, n_fluid, domain, tiles) = cube(16);
+        p.pos.swap(0, n_fluid - 1);
+        let mut with = lists(&p, n_fluid, domain);
+        with.set_tiles(Some(tiles.clone()));
+        with.update(&p.pos);
+        assert!(!with.tiles_hold(&p.pos));
+        let [lists, cells] = both_with(&p, n_fluid, domain, Some(tiles));
+        assert_close(&lists, &cells);
+    }
+
     #[test]
     fn pairs_evaluated_once_give_the_same_bits_on_any_thread_count() {
         // 10 blocks of the smallest size, 21 of the largest, and 8 widened ones
@@ -566,11 +754,25 @@ mod tests {
             let one = run(1);
             assert!(!one.2.gathered);
             for threads in [2, 3, 7] {
-                let other = run(threads);
-                assert_eq!(one.2, other.2);
-                assert!(one.0.iter().zip(&other.0).all(|(a, b)| a.to_bits() == b.to_bits()));
-                assert!(one.1.iter().zip(&other.1).all(|(a, b)| a == b));
+                assert_same_bits(&one, &run(threads));
             }
         }
+        // and 3D tiles: 20³ particles in 5 × 5 tiles
+        let (p, n_fluid, domain, tiles) = cube(20);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| both_with(&p, n_fluid, domain, Some(tiles.clone()))[0].clone())
+        };
+        let one = run(1);
+        assert!(!one.2.gathered);
+        for threads in [2, 3, 7] {
+            assert_same_bits(&one, &run(threads));
+        }
+    }
+
+    fn assert_same_bits<const D: usize>(one: &Rated<D>, other: &Rated<D>) {
+        assert_eq!(one.2, other.2);
+        assert!(one.0.iter().zip(&other.0).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(one.1.iter().zip(&other.1).all(|(a, b)| a == b));
     }
 }

@@ -164,6 +164,7 @@ impl<const D: usize> Simulation<D> {
             decay: self.decay,
             initial_energy: self.s.monitors.energy.as_ref().map(|e| e.initial),
             earlier_rates,
+            tiles: self.s.neighbours.as_ref().and_then(|l| l.tiles().cloned()),
         }
     }
 
@@ -204,6 +205,9 @@ impl<const D: usize> Simulation<D> {
                 drho,
                 acc: vectors(&acc),
             });
+        }
+        if c.tiles.as_ref().is_some_and(|t| !t.well_formed() || t.fluid() != self.s.n_fluid) {
+            return Err(misfit("its tiles do not cover the fluid"));
         }
         let kind = q
             .kind
@@ -260,6 +264,9 @@ impl<const D: usize> Simulation<D> {
         self.crossings = c.crossings;
         self.peaks = c.peaks;
         self.warnings = c.warnings;
+        if let Some(lists) = &mut self.s.neighbours {
+            lists.set_tiles(c.tiles);
+        }
         Ok(())
     }
 }
