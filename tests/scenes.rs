@@ -275,3 +275,18 @@ fn fixed_walls_take_the_quadratic_no_slip_where_it_serves() {
         "morris_no_slip"
     ));
 }
+
+#[test]
+fn the_diffusion_floor_serves_walls_clamped_at_zero_pressure() {
+    let build = |o: &[(&str, &str)]| AnySimulation::new(&case("dam_break.toml", o), "x");
+    let floored = build(&[("walls.diffusion_floor", "true")]).unwrap().summary().passes;
+    assert!(floored.iter().any(|p| p == "wall_diffusion_floor"));
+    assert!(!build(&[]).unwrap().summary().passes.iter().any(|p| p == "wall_diffusion_floor"));
+    for other in [("walls.pressure", "\"extrapolated\""), ("walls.suction", "true")] {
+        let e = build(&[("walls.diffusion_floor", "true"), other])
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(e.contains("walls.diffusion_floor") && e.contains("clamped at zero"), "{e}");
+    }
+}

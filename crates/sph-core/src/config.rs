@@ -269,6 +269,13 @@ pub enum Walls {
         /// violent impacts, see [`crate::physics::walls::Backstop`]).
         #[serde(default)]
         backstop: bool,
+        /// In the density diffusion, take a wall particle's density as at least ρ₀, the density
+        /// of the zero pressure its clamp leaves it (default false: its own density). Where the
+        /// fluid leaves a wall its continuity density stays low and draws the fluid's down (see
+        /// [`crate::physics::diffusion::MolteniColagrossi`]). With `pressure = "continuity"`
+        /// and no suction only.
+        #[serde(default)]
+        diffusion_floor: bool,
     },
     /// Mirror (ghost) particles, rebuilt from the fluid at each evaluation.
     Mirror {
@@ -304,6 +311,7 @@ impl Default for Walls {
             suction: None,
             pressure: WallPressure::default(),
             backstop: false,
+            diffusion_floor: false,
         }
     }
 }

@@ -310,6 +310,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         lennard_jones,
         no_slip,
         wall_suction,
+        diffusion_floor,
         extrapolated,
         backstop,
         quadratic_fit,
@@ -324,8 +325,9 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     };
     let st = &case.stabilisation;
     let artificial = (st.artificial_viscosity > 0.0).then(|| Artificial::new(st.artificial_viscosity, c0, h));
+    let wall_floor = if diffusion_floor { rho0 } else { 0.0 };
     let diffusion = (st.density_diffusion > 0.0)
-        .then(|| MolteniColagrossi::new(st.density_diffusion, h, c0, rho0, gravity.unwrap_or_else(Vector::zeros)));
+        .then(|| MolteniColagrossi::new(st.density_diffusion, h, c0, rho0, gravity.unwrap_or_else(Vector::zeros), wall_floor));
     let rates = pair_rates(kernel, laminar, artificial, diffusion, no_slip);
     // the reference speed U₀ of the shift: the case's, else c₀/10
     let shifting = (st.shifting > 0.0).then(|| Shifting::new(st.shifting, kernel, dx, case.fluid.max_speed.unwrap_or(0.1 * c0)));
@@ -539,6 +541,8 @@ struct WallPasses<const D: usize> {
     lennard_jones: Option<LennardJones<D>>,
     no_slip: NoSlipKind<D>,
     wall_suction: bool,
+    /// Whether the density diffusion floors wall densities at ρ₀.
+    diffusion_floor: bool,
     extrapolated: Option<ExtrapolatedPressure<D, Quartic<D>>>,
     backstop: Option<Backstop<D>>,
     quadratic_fit: Option<QuadraticFit<D, Quartic<D>>>,
@@ -562,6 +566,7 @@ fn wall_passes<const D: usize>(
         lennard_jones: None,
         no_slip: NoSlipKind::WallVelocity,
         wall_suction: false,
+        diffusion_floor: false,
         extrapolated: None,
         backstop: None,
         quadratic_fit: None,
@@ -575,6 +580,7 @@ fn wall_passes<const D: usize>(
             suction,
             pressure,
             backstop: with_backstop,
+            diffusion_floor,
             ..
         } if !boundaries.is_empty() => {
             if *with_backstop {
@@ -587,6 +593,17 @@ fn wall_passes<const D: usize>(
             }
             // a closed scene's pressure oscillates about zero; a free surface's walls only push
             w.wall_suction = suction.unwrap_or(gravity.is_none());
+            if *diffusion_floor {
+                if *pressure == WallPressure::Extrapolated || w.wall_suction {
+                    return Err(Error::invalid(
+                        "walls.diffusion_floor",
+                        "true",
+                        "serves walls whose pressure is clamped at zero: pressure = \"continuity\" without suction (a closed scene has suction unless walls.suction = false)",
+                    ));
+                }
+                w.diffusion_floor = true;
+                passes.push("wall_diffusion_floor".into());
+            }
             if *pressure == WallPressure::Extrapolated {
                 w.extrapolated = Some(ExtrapolatedPressure {
                     kernel,

@@ -229,31 +229,36 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
         Pair::new(r_ab, r2, self.kernel.grad_factor(r2.sqrt()), self.eta2, v_ab, a, b)
     }
 
-    /// C, D_ab and K_ab of the pair, with `v_visc` the relative velocity the viscous term sees
-    /// and `p_sum` = pₐ/ρₐ² + p_b/ρ_b².
+    /// C, D_ab and K_ab of the pair, with `v_visc` the relative velocity the viscous term sees,
+    /// `p_sum` = pₐ/ρₐ² + p_b/ρ_b², and b a wall particle where `wall`.
     #[inline(always)]
-    fn terms<const D: usize>(&self, pair: &Pair<D>, v_visc: &Vector<D>, p_sum: f64) -> (f64, f64, Vector<D>)
+    fn terms<const D: usize>(&self, pair: &Pair<D>, v_visc: &Vector<D>, p_sum: f64, wall: bool) -> (f64, f64, Vector<D>)
     where
         V: Viscosity<D>,
         F: DensityDiffusion<D>,
         N: NoSlip<D>,
     {
         let c = pair.v_ab.dot(&pair.grad);
-        let d = self.diffusion.drho(pair);
+        let d = if wall {
+            self.diffusion.drho_wall(pair)
+        } else {
+            self.diffusion.drho(pair)
+        };
         let k = self.viscosity.accel(pair, v_visc) - pair.grad * p_sum;
         (c, d, k)
     }
 
-    /// The terms of fluid particle a with neighbour b, on a's side: (dρₐ, dvₐ) contributions.
+    /// The terms of fluid particle a with neighbour b, a wall particle where `wall`, on a's
+    /// side: (dρₐ, dvₐ) contributions.
     #[inline(always)]
-    fn one_sided<const D: usize>(&self, f: &Fields<'_, D>, a: usize, b: usize, pair: &Pair<D>) -> (f64, Vector<D>)
+    fn one_sided<const D: usize>(&self, f: &Fields<'_, D>, a: usize, b: usize, pair: &Pair<D>, wall: bool) -> (f64, Vector<D>)
     where
         V: Viscosity<D>,
         F: DensityDiffusion<D>,
         N: NoSlip<D>,
     {
         let v_visc = self.no_slip.relative_velocity(a, b, f.particles, pair);
-        let (c, d, k) = self.terms(pair, &v_visc, f.p_rho2[a] + f.p_rho2[b]);
+        let (c, d, k) = self.terms(pair, &v_visc, f.p_rho2[a] + f.p_rho2[b], wall);
         (pair.b.m * (c + pair.b.inv_rho * d), k * pair.b.m)
     }
 
@@ -272,6 +277,7 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
         F: DensityDiffusion<D>,
         N: NoSlip<D>,
     {
+        let n_fluid = drho.len();
         drho[n_own..].iter_mut().for_each(|d| *d = 0.0);
         acc[n_own..].iter_mut().for_each(|a| *a = Vector::zeros());
         drho[..n_own]
@@ -284,7 +290,7 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
                 let (mut sum_rho, mut sum_acc, mut count) = (0.0, Vector::<D>::zeros(), 0u64);
                 neighbours.for_each(a, f.pos, |b, r_ab, r2| {
                     let pair = self.pair(r_ab, r2, va - f.vel[b], side_a, f.side(b));
-                    let (r, v) = self.one_sided(f, a, b, &pair);
+                    let (r, v) = self.one_sided(f, a, b, &pair, b >= n_fluid);
                     sum_rho += r;
                     sum_acc += v;
                     count += 1;
@@ -376,7 +382,7 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
             let pair = self.pair(r_ab, r2, va - f.vel[b], side_a, side_b);
             if b < n_fluid {
                 let v_visc = self.no_slip.between_fluid(a, b, f.particles, &pair);
-                let (c, d, k) = self.terms(&pair, &v_visc, f.p_rho2[a] + f.p_rho2[b]);
+                let (c, d, k) = self.terms(&pair, &v_visc, f.p_rho2[a] + f.p_rho2[b], false);
                 sum_rho += side_b.m * (c + side_b.inv_rho * d);
                 sum_acc += k * side_b.m;
                 *count += 1;
@@ -385,7 +391,7 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
                     *count += 1;
                 }
             } else {
-                let (r, v) = self.one_sided(f, a, b, &pair);
+                let (r, v) = self.one_sided(f, a, b, &pair, true);
                 sum_rho += r;
                 sum_acc += v;
                 *count += 1;
@@ -552,7 +558,14 @@ mod tests {
         PairRates {
             kernel: Quartic::new(h),
             viscosity: (MorrisViscosity::new(1e-3), Artificial::new(0.05, 20.0, h)),
-            diffusion: MolteniColagrossi::new(0.1, h, 20.0, 1000.0, Vector::<D>::from_fn(|k, _| if k == 1 { -9.81 } else { 0.0 })),
+            diffusion: MolteniColagrossi::new(
+                0.1,
+                h,
+                20.0,
+                1000.0,
+                Vector::<D>::from_fn(|k, _| if k == 1 { -9.81 } else { 0.0 }),
+                1000.0,
+            ),
             no_slip: WallVelocity,
             eta2: crate::physics::eta2(h),
         }
