@@ -229,14 +229,19 @@ impl<const D: usize> Grid<D> {
 pub(crate) mod tests {
     use super::*;
 
-    /// A reproducible scatter of points from `seed` (a linear congruential generator), over the
-    /// box and `spill` beyond it along non-periodic axes.
-    pub(crate) fn scatter<const D: usize>(n: usize, domain: &Domain<D>, spill: f64, seed: u64) -> Vec<Vector<D>> {
+    /// Reproducible numbers in [0, 1) from `seed` (a linear congruential generator).
+    pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
         let mut s = seed;
-        let mut next = || {
+        move || {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        }
+    }
+
+    /// A reproducible scatter of points from `seed` ([`uniform`]), over the box and `spill`
+    /// beyond it along non-periodic axes.
+    pub(crate) fn scatter<const D: usize>(n: usize, domain: &Domain<D>, spill: f64, seed: u64) -> Vec<Vector<D>> {
+        let mut next = uniform(seed);
         (0..n)
             .map(|_| {
                 let mut x = Vector::<D>::zeros();

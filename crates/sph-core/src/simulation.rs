@@ -902,10 +902,12 @@ impl<const D: usize> Simulation<D> {
             .filter(|_| D == 3)
             .map(|lists| TileLayout::new(&self.s.domain, self.s.margin, lists.radius()));
         let tile_of: Vec<u32> = layout.map_or_else(Vec::new, |l| self.s.particles.pos[..nf].iter().map(|x| l.tile(x)).collect());
+        let mut sorted_tiles = Vec::new();
         for (start, end) in [(0, nf), (nf, nm), (nm, nr)] {
             let mut order: Vec<usize> = (start..end).collect();
             if start == 0 && layout.is_some() {
                 order.sort_by_key(|&i| (tile_of[i], cells[i]));
+                sorted_tiles = order.iter().map(|&i| tile_of[i]).collect();
             } else {
                 order.sort_by_key(|&i| cells[i]);
             }
@@ -917,8 +919,7 @@ impl<const D: usize> Simulation<D> {
                 }
             }
         }
-        let pos = &self.s.particles.pos;
-        let tiles = layout.map(|l| l.tiles(&pos[..nf].iter().map(|x| l.tile(x)).collect::<Vec<_>>()));
+        let tiles = layout.map(|l| l.tiles(&sorted_tiles));
         if let Some(lists) = &mut self.s.neighbours {
             lists.set_tiles(tiles);
         }

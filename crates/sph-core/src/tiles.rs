@@ -134,18 +134,21 @@ impl Tiles {
     }
 }
 
-/// `s` cut into the runs `ranges`, in their order (sorted by start, disjoint).
+/// `s` cut into the disjoint runs `ranges`, returned in the order of `ranges`.
 pub fn carve<'a, T>(mut s: &'a mut [T], ranges: &[Range<usize>]) -> Vec<&'a mut [T]> {
+    let mut by_start: Vec<usize> = (0..ranges.len()).collect();
+    by_start.sort_by_key(|&i| (ranges[i].start, ranges[i].end));
+    let mut runs: Vec<Option<&'a mut [T]>> = ranges.iter().map(|_| None).collect();
     let mut taken = 0;
-    let mut runs = Vec::with_capacity(ranges.len());
-    for r in ranges {
+    for i in by_start {
+        let r = &ranges[i];
         let (_, rest) = std::mem::take(&mut s).split_at_mut(r.start - taken);
         let (run, rest) = rest.split_at_mut(r.len());
-        runs.push(run);
+        runs[i] = Some(run);
         s = rest;
         taken = r.end;
     }
-    runs
+    runs.into_iter().map(|r| r.expect("every range is cut")).collect()
 }
 
 #[cfg(test)]
@@ -208,5 +211,9 @@ mod tests {
         let runs = carve(&mut v, &[0..2, 2..2, 3..6, 9..10]);
         let got: Vec<Vec<usize>> = runs.iter().map(|r| r.to_vec()).collect();
         assert_eq!(got, vec![vec![0, 1], vec![], vec![3, 4, 5], vec![9]]);
+        // in any order of the ranges
+        let runs = carve(&mut v, &[9..10, 3..6, 0..2]);
+        let got: Vec<Vec<usize>> = runs.iter().map(|r| r.to_vec()).collect();
+        assert_eq!(got, vec![vec![9], vec![3, 4, 5], vec![0, 1]]);
     }
 }

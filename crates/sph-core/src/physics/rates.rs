@@ -134,15 +134,6 @@ fn clear<const D: usize>(drho: &mut [f64], acc: &mut [Vector<D>]) {
     acc.par_iter_mut().with_min_len(4096).for_each(|a| *a = Vector::zeros());
 }
 
-/// `pieces[i]` put at `slots[i]` (a permutation of 0..n).
-fn in_slots<T>(pieces: Vec<T>, slots: &[usize]) -> Vec<Option<T>> {
-    let mut placed: Vec<Option<T>> = (0..slots.len()).map(|_| None).collect();
-    for (piece, &slot) in pieces.into_iter().zip(slots) {
-        placed[slot] = Some(piece);
-    }
-    placed
-}
-
 /// Fluid particles per block of the symmetric sum: fixed by their number alone, about a
 /// sixteenth of them within [`MIN_BLOCK`, `MAX_BLOCK`], so that the number of blocks (and of
 /// units that can run at once, half of it) grows with the particle count past 16 · `MAX_BLOCK`.
@@ -204,9 +195,9 @@ where
         let (fluid, gathered) = match neighbours {
             Neighbours::Lists(lists) => {
                 let n_own = lists.split().min(n_fluid);
-                // pairs reaching a block or further would write outside the two blocks of a unit
                 match lists.tiles().filter(|_| lists.tiles_hold(f.pos)) {
                     Some(tiles) => (self.tile_pairs(&f, lists, tiles, drho_fluid, acc), false),
+                    // pairs reaching a block or further would write outside the two blocks of a unit
                     None => match pair_block(lists, f.pos, n_own) {
                         Some(block) => (self.fluid_pairs(&f, lists, block, n_own, drho_fluid, acc), false),
                         None => (self.fluid_rows(&f, neighbours, n_own, drho_fluid, acc), true),
@@ -424,16 +415,13 @@ impl<K: Kernel, V, F, N> PairRates<K, V, F, N> {
         for phase in 0..PHASES {
             let units = tiles.units(phase);
             let writes: Vec<[std::ops::Range<usize>; 2]> = units.iter().map(|&t| tiles.writes(t)).collect();
-            // the runs in index order, each with the unit and run it belongs to
-            let mut runs: Vec<(std::ops::Range<usize>, usize)> =
-                writes.iter().flatten().cloned().enumerate().map(|(i, r)| (r, i)).collect();
-            runs.sort_by_key(|(r, _)| (r.start, r.end));
-            let (ranges, slots): (Vec<_>, Vec<usize>) = runs.into_iter().unzip();
-            let mut rho_runs = in_slots(carve(drho, &ranges), &slots).into_iter();
-            let mut acc_runs = in_slots(carve(acc, &ranges), &slots).into_iter();
+            // each unit's two runs, in turn
+            let ranges: Vec<std::ops::Range<usize>> = writes.iter().flatten().cloned().collect();
+            let mut rho_runs = carve(drho, &ranges).into_iter();
+            let mut acc_runs = carve(acc, &ranges).into_iter();
             let mut jobs = Vec::with_capacity(units.len());
             for (&t, w) in units.iter().zip(&writes) {
-                let mut next = || (rho_runs.next().flatten().unwrap(), acc_runs.next().flatten().unwrap());
+                let mut next = || (rho_runs.next().unwrap(), acc_runs.next().unwrap());
                 jobs.push((t, w, next(), next()));
             }
             count += jobs
@@ -499,6 +487,7 @@ mod tests {
     use super::*;
     use crate::domain::Domain;
     use crate::grid::Grid;
+    use crate::grid::tests::uniform;
     use crate::kernel::Quartic;
     use crate::particles::{Kind, NO_PLANE};
     use crate::physics::diffusion::MolteniColagrossi;
@@ -517,11 +506,8 @@ mod tests {
 
     /// As [`scene`], `rows` rows of `width` particles.
     fn lattice(width: usize, rows: usize, split_rows: bool) -> (Particles<2>, usize, Domain<2>) {
-        let mut s: u64 = 42;
-        let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = uniform(42);
+        let mut next = || uniform() - 0.5;
         let mut fluid = Vec::new();
         for j in 0..rows {
             for i in 0..width {
@@ -691,11 +677,8 @@ mod tests {
     /// A jittered cube of `n`³ fluid particles over two layers of wall particles, the fluid
     /// sorted by its tiles as the run sorts it, and the tiles.
     fn cube(n: usize) -> (Particles<3>, usize, Domain<3>, Tiles) {
-        let mut s: u64 = 7;
-        let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = uniform(7);
+        let mut next = || uniform() - 0.5;
         let side = n as f64 * DX;
         let domain = Domain {
             lo: Vector::<3>::zeros(),
