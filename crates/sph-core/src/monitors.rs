@@ -17,6 +17,7 @@ use crate::config::MonitorAction;
 use crate::decomposition::{self, Communicator};
 use crate::integrate::Limits;
 use crate::particles::{Particles, Vector};
+use crate::pool::MIN_LEN;
 
 /// The energy budget of an undriven scene.
 #[derive(Clone, Copy, Debug)]
@@ -129,8 +130,6 @@ pub struct Trip {
     pub value: f64,
     pub bound: f64,
 }
-
-const MIN_LEN: usize = 8192;
 
 /// (value, index) of the larger value; the smaller index on a tie, whatever the thread count.
 fn larger(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {

@@ -203,22 +203,40 @@ impl<const D: usize> NeighbourList<D> {
         self.chunks.iter().map(|c| c.span).max().unwrap_or(0)
     }
 
-    /// The largest b − a over the pairs a < b < split within the support, at `pos`.
-    pub fn pair_span(&self, pos: &[Vector<D>]) -> usize {
+    /// The largest b − a over the pairs a < b < split within the support at `pos`, if it is at
+    /// least `least` (else 0): each list is read from its end down to a + `least` only.
+    pub fn pair_span(&self, pos: &[Vector<D>], least: usize) -> usize {
+        if self.span() < least {
+            return 0;
+        }
         (0..self.split.min(self.built_at.len()))
             .into_par_iter()
             .with_min_len(4096)
             .map(|a| {
-                let mut span = 0;
-                self.for_each_above(a, pos, |b, _, _| {
-                    if b < self.split {
-                        span = b - a;
-                    }
-                });
-                span
+                let (c, i) = (&self.chunks[a / CHUNK], a % CHUNK);
+                let above = &c.entries[c.above[i] as usize..c.starts[i + 1] as usize];
+                // the first fluid particle from the end within the support is the farthest
+                above
+                    .iter()
+                    .rev()
+                    .map(|&b| b as usize)
+                    .take_while(|&b| b >= a + least)
+                    .find(|&b| b < self.split && self.gap2(&pos[a], &pos[b]) < self.radius2)
+                    .map_or(0, |b| b - a)
             })
             .max()
             .unwrap_or(0)
+    }
+
+    /// |xₐ − x_b|², to the nearest image along periodic axes.
+    fn gap2(&self, xa: &Vector<D>, xb: &Vector<D>) -> f64 {
+        let domain = self.grid.domain();
+        let d = if domain.periodic.contains(&true) {
+            domain.displacement(xa, xb)
+        } else {
+            xa - xb
+        };
+        d.norm_squared()
     }
 
     /// Whether the fluid's tiles hold every pair a < b < split within the support at `pos`

@@ -2,6 +2,11 @@
 
 use std::sync::OnceLock;
 
+/// Per-particle loops of cheap work are split into rayon tasks of at least this many
+/// particles: smaller tasks cost more to schedule (waking a pool thread takes tens of
+/// microseconds) than to run.
+pub const MIN_LEN: usize = 8192;
+
 /// Runs `f` on a thread of the process's rayon pool (of `RAYON_NUM_THREADS` threads, else one
 /// a core, made at the first call), so that each parallel loop of a step starts inside the
 /// pool: started from a thread outside it, the caller wakes a pool thread and sleeps until it

@@ -30,6 +30,7 @@ use crate::physics::quadratic_wall::QuadraticFit;
 use crate::physics::rates::{Rates, Scratch};
 use crate::physics::shifting::Shifting;
 use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, Mirrors};
+use crate::pool::MIN_LEN;
 use crate::reference::{ChannelReference, DecayFit, TaylorGreenReference};
 use crate::report::{
     Counts, Crossing, ErrorRecord, ErrorSums, MAX_CROSSINGS, ProbeSummary, Profile, ProfileRow, Status, StepStats, Summary,
@@ -176,9 +177,25 @@ pub(crate) struct Earlier<const D: usize> {
 /// The most earlier steps whose rates a multistep scheme keeps (Adams-Bashforth 3 uses two).
 const EARLIER: usize = 2;
 
-/// Per-particle updates are split into rayon tasks of at least this many particles: they are
-/// cheap, and smaller tasks cost more to schedule than to run.
-const MIN_LEN: usize = 8192;
+/// What the end-of-step check finds among the fluid particles: those behind a wall (index and
+/// depth, in order), the first with a non-finite or non-positive state, the first outside the
+/// grids.
+#[derive(Default)]
+struct Found {
+    behind: Vec<(usize, f64)>,
+    bad: Option<usize>,
+    outside: Option<usize>,
+}
+
+impl Found {
+    /// The findings of a run of particles followed by those of the run after it.
+    fn then(mut self, next: Self) -> Self {
+        self.behind.extend(next.behind);
+        self.bad = self.bad.or(next.bad);
+        self.outside = self.outside.or(next.outside);
+        self
+    }
+}
 
 /// Particles are sorted by cell every this many steps, so that neighbours sit close in memory.
 const REORDER_EVERY: u64 = 25;
@@ -509,17 +526,31 @@ impl<const D: usize> Simulation<D> {
         let own = self.own_fluid();
         let p = &self.s.particles;
         let (boundaries, time) = (&self.s.boundaries, self.time);
-        let behind: Vec<(usize, f64)> = (0..own)
+        let (domain, margin) = (&self.s.domain, self.s.margin);
+        let outside = |x: &Vector<D>| (0..D).any(|k| !domain.periodic[k] && (x[k] < domain.lo[k] - margin || x[k] > domain.hi[k] + margin));
+        // one pass over the particles
+        let found = (0..own)
             .into_par_iter()
             .with_min_len(MIN_LEN)
-            .filter_map(|i| {
+            .fold(Found::default, |mut found, i| {
+                let (x, v, rho) = (&p.pos[i], &p.vel[i], p.rho[i]);
                 let depth = boundaries
                     .iter()
-                    .filter_map(|b| b.depth_inside(&p.pos[i], time))
+                    .filter_map(|b| b.depth_inside(x, time))
                     .fold(f64::NEG_INFINITY, f64::max);
-                (depth > 0.0).then_some((i, depth))
+                if depth > 0.0 {
+                    found.behind.push((i, depth));
+                }
+                if found.bad.is_none() && !(x.iter().chain(v.iter()).all(|c| c.is_finite()) && rho.is_finite() && rho > 0.0) {
+                    found.bad = Some(i);
+                }
+                if found.outside.is_none() && outside(x) {
+                    found.outside = Some(i);
+                }
+                found
             })
-            .collect();
+            .reduce(Found::default, Found::then);
+        let Found { behind, bad, outside } = found;
         for (i, depth) in behind {
             let id = p.id[i];
             if !std::mem::replace(&mut self.lost[id as usize], true) && self.crossings.len() < MAX_CROSSINGS {
@@ -533,7 +564,6 @@ impl<const D: usize> Simulation<D> {
                 });
             }
         }
-        let (domain, margin) = (&self.s.domain, self.s.margin);
         let describe = |i: usize, what: &str| {
             format!(
                 "fluid particle {} {what} (position {:?}, velocity {:?}, density {:e})",
@@ -543,26 +573,18 @@ impl<const D: usize> Simulation<D> {
                 p.rho[i]
             )
         };
-        let bad = (0..own).into_par_iter().with_min_len(MIN_LEN).find_first(|&i| {
-            !(p.pos[i].iter().all(|x| x.is_finite()) && p.vel[i].iter().all(|x| x.is_finite()) && p.rho[i].is_finite() && p.rho[i] > 0.0)
-        });
         if let Some(i) = bad {
             return Some((Monitor::NonFinite, describe(i, "has a non-finite or non-positive state")));
         }
-        let outside = |x: &Vector<D>| (0..D).any(|k| !domain.periodic[k] && (x[k] < domain.lo[k] - margin || x[k] > domain.hi[k] + margin));
-        (0..own)
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .find_first(|&i| outside(&p.pos[i]))
-            .map(|i| {
-                let what = format!(
-                    "left the domain {:?} to {:?} and its walls' margin of {:.4e} m",
-                    domain.lo.as_slice(),
-                    domain.hi.as_slice(),
-                    margin
-                );
-                (Monitor::Domain, describe(i, &what))
-            })
+        outside.map(|i| {
+            let what = format!(
+                "left the domain {:?} to {:?} and its walls' margin of {:.4e} m",
+                domain.lo.as_slice(),
+                domain.hi.as_slice(),
+                margin
+            );
+            (Monitor::Domain, describe(i, &what))
+        })
     }
 
     /// Sets the velocity of the moving walls that oscillate to their motion's at time `t`

@@ -30,6 +30,7 @@ use super::{Pair, Side};
 use crate::kernel::Kernel;
 use crate::neighbours::{NeighbourList, Neighbours};
 use crate::particles::{Particles, Vector};
+use crate::pool::MIN_LEN;
 use crate::tiles::{PHASES, Tiles, carve};
 
 /// Computes the rates of change of a scene's particles.
@@ -102,7 +103,7 @@ impl<'a, const D: usize> Fields<'a, D> {
             .par_iter_mut()
             .zip(scratch.p_rho2.par_iter_mut())
             .zip(rho.par_iter().zip(&particles.p[..n]))
-            .with_min_len(4096)
+            .with_min_len(MIN_LEN)
             .for_each(|((i, q), (r, p))| {
                 *i = 1.0 / r;
                 *q = p * *i * *i;
@@ -130,40 +131,44 @@ impl<'a, const D: usize> Fields<'a, D> {
 
 /// Zeroes the rates a symmetric sum adds into.
 fn clear<const D: usize>(drho: &mut [f64], acc: &mut [Vector<D>]) {
-    drho.par_iter_mut().with_min_len(4096).for_each(|d| *d = 0.0);
-    acc.par_iter_mut().with_min_len(4096).for_each(|a| *a = Vector::zeros());
+    drho.par_iter_mut().with_min_len(MIN_LEN).for_each(|d| *d = 0.0);
+    acc.par_iter_mut().with_min_len(MIN_LEN).for_each(|a| *a = Vector::zeros());
 }
 
-/// Fluid particles per block of the symmetric sum: fixed by their number alone, about a
-/// sixteenth of them within [`MIN_BLOCK`, `MAX_BLOCK`], so that the number of blocks (and of
-/// units that can run at once, half of it) grows with the particle count past 16 · `MAX_BLOCK`.
+/// Fluid particles per block of the symmetric sum: fixed by their number alone, a sixteenth
+/// of them within [`MIN_BLOCK`, `MAX_BLOCK`], so that the number of blocks (and of units that
+/// can run at once, half of it) grows with the particle count past 16 · `MAX_BLOCK`.
 fn block_size(n_fluid: usize) -> usize {
     n_fluid.div_ceil(16).clamp(MIN_BLOCK, MAX_BLOCK)
 }
 
-const MIN_BLOCK: usize = 1024;
+const MIN_BLOCK: usize = 256;
 /// 131 blocks, 65 or 66 units per phase, at 10⁶ fluid particles.
 const MAX_BLOCK: usize = 7680;
-/// The fewest blocks of a symmetric sum with blocks widened for far-reaching pairs (four
-/// units per phase); with fewer, the fluid gathers.
-const MIN_WIDE_BLOCKS: usize = 8;
+/// The fewest blocks of a symmetric sum widened for far-reaching pairs (two units per phase);
+/// with fewer, the fluid gathers, unless it has no more than [`MIN_LEN`] particles (where one
+/// thread serves about as well as many) and takes its pairs in fewer blocks, or one.
+const MIN_WIDE_BLOCKS: usize = 4;
 
 /// The block size of the symmetric sum over `lists` at `pos`: [`block_size`], or where pairs
-/// reach that far in index (a 3D lattice, whose neighbours lie a plane of cells apart), the
-/// next power of two beyond the farthest, unless that leaves fewer than [`MIN_WIDE_BLOCKS`]
-/// blocks (`None`: the gather). It depends on the positions only, not on when the lists were
+/// reach that far in index (neighbouring rows of cells are far apart in index where the fluid
+/// is wide, and a plane of cells apart in 3D) the size of the most blocks that no pair
+/// reaches across, a multiple of [`MIN_WIDE_BLOCKS`] so that the two phases' units share out
+/// evenly (`None`: the gather). It depends on the positions only, not on when the lists were
 /// built, so a resumed run sums in the same order.
 fn pair_block<const D: usize>(lists: &NeighbourList<D>, pos: &[Vector<D>], n_fluid: usize) -> Option<usize> {
     let block = block_size(n_fluid);
-    if lists.span() < block {
-        return Some(block);
-    }
-    let span = lists.pair_span(pos);
+    let span = lists.pair_span(pos, block);
     if span < block {
         return Some(block);
     }
-    let wide = (span + 1).next_power_of_two();
-    (n_fluid.div_ceil(wide) >= MIN_WIDE_BLOCKS).then_some(wide)
+    // k blocks of ⌈n/k⌉ hold every pair where k · span < n
+    let k = ((n_fluid - 1) / span).min(n_fluid.div_ceil(block) - 1);
+    if k >= MIN_WIDE_BLOCKS {
+        Some(n_fluid.div_ceil(k - k % MIN_WIDE_BLOCKS))
+    } else {
+        (n_fluid <= MIN_LEN).then(|| n_fluid.div_ceil(k.max(1)))
+    }
 }
 
 impl<const D: usize, K, V, F, N> Rates<D> for PairRates<K, V, F, N>
@@ -192,7 +197,7 @@ where
         let f = Fields::new(particles, scratch);
         let (drho_fluid, drho_wall) = drho.split_at_mut(n_fluid);
         let acc = &mut acc[..n_fluid];
-        let (fluid, gathered) = match neighbours {
+        let fluid = || match neighbours {
             Neighbours::Lists(lists) => {
                 let n_own = lists.split().min(n_fluid);
                 match lists.tiles().filter(|_| lists.tiles_hold(f.pos)) {
@@ -206,8 +211,10 @@ where
             }
             Neighbours::Cells(_) => (self.fluid_rows(&f, neighbours, n_fluid, drho_fluid, acc), true),
         };
+        // the walls' rows beside the fluid's: one parallel region for both
+        let ((fluid, gathered), walls) = rayon::join(fluid, || self.wall_rows(&f, neighbours, n_fluid, drho_wall));
         Evaluation {
-            interactions: fluid + self.wall_rows(&f, neighbours, n_fluid, drho_wall),
+            interactions: fluid + walls,
             gathered,
         }
     }
@@ -559,7 +566,7 @@ mod tests {
 
     /// The largest index distance of two fluid neighbours, over the block size.
     fn reach(p: &Particles<2>, n_fluid: usize, domain: Domain<2>) -> f64 {
-        lists(p, n_fluid, domain).pair_span(&p.pos) as f64 / block_size(n_fluid) as f64
+        lists(p, n_fluid, domain).pair_span(&p.pos, 0) as f64 / block_size(n_fluid) as f64
     }
 
     /// Verlet lists of the particles, with the kernel's support and a skin of a tenth of it.
@@ -615,7 +622,7 @@ mod tests {
 
     #[test]
     fn pairs_evaluated_once_match_the_gather() {
-        // 14400 fluid particles: 15 blocks of 1024, pairs reach about 360 indices
+        // 14400 fluid particles: 16 blocks of 900, pairs reach about 360 indices
         let (p, n_fluid, domain) = scene(120, false);
         assert!(block_size(n_fluid) < n_fluid / 4);
         assert!(reach(&p, n_fluid, domain) < 0.5);
@@ -637,13 +644,31 @@ mod tests {
     #[test]
     fn pairs_reaching_past_a_block_widen_it() {
         // 60 000 fluid particles in rows of 1500: pairs reach about three rows, past the blocks
-        // of 3750, within the widened ones of 8192 (8 blocks)
+        // of 3750, within the widened ones of 5000 (12 blocks)
         let (p, n_fluid, domain) = lattice(1500, 40, false);
         let reach = reach(&p, n_fluid, domain);
         assert!(reach > 1.0 && reach < 2.0, "{reach}");
+        assert_eq!(pair_block(&lists(&p, n_fluid, domain), &p.pos, n_fluid), Some(5000));
         let [lists, cells] = both(&p, n_fluid, domain);
         assert!(!lists.2.gathered);
         assert_close(&lists, &cells);
+    }
+
+    #[test]
+    fn a_small_fluid_shares_its_pairs_out_evenly() {
+        // 3200 particles in rows of 100: pairs reach about three rows, past the blocks of 256,
+        // into 8 blocks of 400, two phases of 4 units; 800 in rows of 100 reach past a quarter
+        // of them, and take their pairs in two blocks
+        let (p, n_fluid, domain) = lattice(100, 32, false);
+        assert_eq!(pair_block(&lists(&p, n_fluid, domain), &p.pos, n_fluid), Some(400));
+        let [lists_3200, cells] = both(&p, n_fluid, domain);
+        assert!(!lists_3200.2.gathered);
+        assert_close(&lists_3200, &cells);
+        let (p, n_fluid, domain) = lattice(100, 8, false);
+        assert_eq!(pair_block(&lists(&p, n_fluid, domain), &p.pos, n_fluid), Some(400));
+        let [lists_800, cells] = both(&p, n_fluid, domain);
+        assert!(!lists_800.2.gathered);
+        assert_close(&lists_800, &cells);
     }
 
     #[test]
@@ -668,7 +693,7 @@ mod tests {
 
     #[test]
     fn blocks_grow_in_number_with_the_particles() {
-        assert_eq!(block_size(10_000), MIN_BLOCK);
+        assert_eq!(block_size(4000), MIN_BLOCK);
         assert_eq!(block_size(100_000), 6250);
         assert!(1_000_000usize.div_ceil(block_size(1_000_000)) >= 128);
         assert!(10_000_000usize.div_ceil(block_size(10_000_000)) >= 1280);
@@ -710,15 +735,16 @@ mod tests {
 
     #[test]
     fn tiles_take_each_pair_once_in_3d() {
-        // 13 824 fluid particles in 6 × 6 tiles; in cell order their pairs reach too far in
-        // index for blocks, so without tiles the fluid gathers
+        // 13 824 fluid particles in 6 × 6 tiles; their pairs reach so far in index that blocks
+        // would run at most 2 units at once
         let (p, n_fluid, domain, tiles) = cube(24);
         assert!((0..PHASES).all(|phase| tiles.units(phase).len() >= 6));
         let mut with = lists(&p, n_fluid, domain);
+        let blocks = pair_block(&with, &p.pos, n_fluid).map_or(0, |b| n_fluid.div_ceil(b));
+        assert!(blocks <= 2 * MIN_WIDE_BLOCKS, "{blocks}");
         with.set_tiles(Some(tiles.clone()));
         with.update(&p.pos);
         assert!(with.tiles_hold(&p.pos));
-        assert!(both_with(&p, n_fluid, domain, None)[0].2.gathered);
         let [lists, cells] = both_with(&p, n_fluid, domain, Some(tiles));
         assert!(!lists.2.gathered);
         assert_close(&lists, &cells);
@@ -740,7 +766,7 @@ mod tests {
 
     #[test]
     fn pairs_evaluated_once_give_the_same_bits_on_any_thread_count() {
-        // 10 blocks of the smallest size, 21 of the largest, and 8 widened ones
+        // 16 blocks, 21 of the largest size, and 12 widened ones
         for (width, rows) in [(100, 100), (400, 400), (1500, 40)] {
             let (p, n_fluid, domain) = lattice(width, rows, false);
             let run = |threads: usize| {

@@ -8,6 +8,7 @@ use crate::domain::Domain;
 use crate::grid::Grid;
 use crate::neighbours::Neighbours;
 use crate::particles::{Kind, NO_PLANE, Particles, Vector};
+use crate::pool::MIN_LEN;
 
 /// A flat wall: the points x with (x − point) · normal = 0, `normal` a unit vector into the
 /// fluid, moving tangentially with `velocity`.
@@ -202,7 +203,7 @@ impl<const D: usize> Backstop<D> {
         acc[..n_fluid]
             .par_iter_mut()
             .zip(particles.pos[..n_fluid].par_iter())
-            .with_min_len(4096)
+            .with_min_len(MIN_LEN)
             .for_each(|(a, x)| {
                 for w in &self.planes {
                     // d no smaller than r_b/1000, so a particle on or behind the plane gets a
