@@ -216,27 +216,20 @@ impl<const D: usize> NeighbourList<D> {
                 let (c, i) = (&self.chunks[a / CHUNK], a % CHUNK);
                 let above = &c.entries[c.above[i] as usize..c.starts[i + 1] as usize];
                 // the first fluid particle from the end within the support is the farthest
+                let within = |b: &u32| {
+                    let mut near = false;
+                    self.visit(a, std::slice::from_ref(b), pos, |_, _, _| near = true);
+                    near
+                };
                 above
                     .iter()
                     .rev()
-                    .map(|&b| b as usize)
-                    .take_while(|&b| b >= a + least)
-                    .find(|&b| b < self.split && self.gap2(&pos[a], &pos[b]) < self.radius2)
-                    .map_or(0, |b| b - a)
+                    .take_while(|&&b| b as usize >= a + least)
+                    .find(|&b| (*b as usize) < self.split && within(b))
+                    .map_or(0, |&b| b as usize - a)
             })
             .max()
             .unwrap_or(0)
-    }
-
-    /// |xₐ − x_b|², to the nearest image along periodic axes.
-    fn gap2(&self, xa: &Vector<D>, xb: &Vector<D>) -> f64 {
-        let domain = self.grid.domain();
-        let d = if domain.periodic.contains(&true) {
-            domain.displacement(xa, xb)
-        } else {
-            xa - xb
-        };
-        d.norm_squared()
     }
 
     /// Whether the fluid's tiles hold every pair a < b < split within the support at `pos`

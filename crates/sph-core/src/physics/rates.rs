@@ -736,7 +736,7 @@ mod tests {
     #[test]
     fn tiles_take_each_pair_once_in_3d() {
         // 13 824 fluid particles in 6 × 6 tiles; their pairs reach so far in index that blocks
-        // would run at most 2 units at once
+        // would run at most 4 units at once, the tiles at least 6
         let (p, n_fluid, domain, tiles) = cube(24);
         assert!((0..PHASES).all(|phase| tiles.units(phase).len() >= 6));
         let mut with = lists(&p, n_fluid, domain);
