@@ -13,6 +13,7 @@ use rayon::prelude::*;
 
 use crate::domain::Domain;
 use crate::particles::Vector;
+use crate::pool::Cheap;
 
 /// A uniform grid of cells over a domain, rebuilt from positions.
 #[derive(Clone, Debug)]
@@ -116,7 +117,7 @@ impl<const D: usize> Grid<D> {
         cell_of
             .par_iter_mut()
             .zip(pos.par_iter())
-            .with_min_len(4096)
+            .cheap()
             .for_each(|(c, x)| *c = this.linear(&this.cell_coords(x)) as u32);
         self.cell_of = cell_of;
 

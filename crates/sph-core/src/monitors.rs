@@ -17,7 +17,7 @@ use crate::config::MonitorAction;
 use crate::decomposition::{self, Communicator};
 use crate::integrate::Limits;
 use crate::particles::{Particles, Vector};
-use crate::pool::MIN_LEN;
+use crate::pool::Cheap;
 
 /// The energy budget of an undriven scene.
 #[derive(Clone, Copy, Debug)]
@@ -53,11 +53,43 @@ impl<const D: usize> EnergyBudget<D> {
 
     /// E = Σ m (½|v|² − g·x) over the fluid.
     fn energy(&self, p: &Particles<D>, n_fluid: usize) -> f64 {
-        (0..n_fluid)
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|i| p.mass[i] * (0.5 * p.vel[i].norm_squared() - self.gravity.dot(&p.pos[i])))
-            .sum()
+        (0..n_fluid).into_par_iter().cheap().map(|i| self.of(p, i)).sum()
+    }
+
+    /// The term m (½|v|² − g·x) of particle `i`.
+    #[inline]
+    fn of(&self, p: &Particles<D>, i: usize) -> f64 {
+        p.mass[i] * (0.5 * p.vel[i].norm_squared() - self.gravity.dot(&p.pos[i]))
+    }
+}
+
+/// What the monitors measure over a run of fluid particles: the largest |ρ/ρ₀ − 1| and |v|/c₀,
+/// each with its particle, and the sum of the energy budget's terms.
+#[derive(Clone, Copy, Debug)]
+pub struct Measures {
+    density: (f64, usize),
+    mach: (f64, usize),
+    energy: f64,
+}
+
+impl Default for Measures {
+    fn default() -> Self {
+        Self {
+            density: (0.0, usize::MAX),
+            mach: (0.0, usize::MAX),
+            energy: 0.0,
+        }
+    }
+}
+
+impl Measures {
+    /// The measures of a run of particles and of the run after it.
+    pub fn then(self, next: Self) -> Self {
+        Self {
+            density: larger(self.density, next.density),
+            mach: larger(self.mach, next.mach),
+            energy: self.energy + next.energy,
+        }
     }
 }
 
@@ -137,18 +169,21 @@ fn larger(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
 }
 
 impl<const D: usize> Monitors<D> {
-    /// Measures the finite state of the fluid particles `..n_fluid`, raises `peaks`, and returns
-    /// the monitors beyond their bounds; the energy is summed over the processes of `comm`.
-    pub fn check(&self, p: &Particles<D>, n_fluid: usize, peaks: &mut Peaks, comm: &dyn Communicator) -> Vec<Trip> {
-        let (rho0, c0) = (self.rho0, self.c0);
-        let ((dev, i_dev), (mach, i_mach)) = (0..n_fluid)
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|i| (((p.rho[i] / rho0 - 1.0).abs(), i), (p.vel[i].norm() / c0, i)))
-            .reduce(
-                || ((0.0, usize::MAX), (0.0, usize::MAX)),
-                |a, b| (larger(a.0, b.0), larger(a.1, b.1)),
-            );
+    /// Adds fluid particle `i` of `p` to `m` (the end-of-step check measures every fluid
+    /// particle in the pass that looks for faults).
+    #[inline]
+    pub fn measure(&self, p: &Particles<D>, i: usize, m: &mut Measures) {
+        m.density = larger(m.density, ((p.rho[i] / self.rho0 - 1.0).abs(), i));
+        m.mach = larger(m.mach, (p.vel[i].norm() / self.c0, i));
+        if let Some(e) = &self.energy {
+            m.energy += e.of(p, i);
+        }
+    }
+
+    /// Raises `peaks` by the measures `m` of the fluid particles of `p`, and returns the
+    /// monitors beyond their bounds; the energy is summed over the processes of `comm`.
+    pub fn check(&self, m: Measures, p: &Particles<D>, peaks: &mut Peaks, comm: &dyn Communicator) -> Vec<Trip> {
+        let ((dev, i_dev), (mach, i_mach)) = (m.density, m.mach);
         peaks.max_density_deviation = peaks.max_density_deviation.max(dev);
         peaks.max_mach = peaks.max_mach.max(mach);
         let at = |i: usize| format!("fluid particle {} at {:?}", p.id[i], p.pos[i].as_slice());
@@ -170,7 +205,7 @@ impl<const D: usize> Monitors<D> {
             });
         }
         if let Some(e) = &self.energy {
-            let growth = (decomposition::sum(comm, &[e.energy(p, n_fluid)])[0] - e.initial) / e.scale;
+            let growth = (decomposition::sum(comm, &[m.energy])[0] - e.initial) / e.scale;
             peaks.max_energy_growth = Some(peaks.max_energy_growth.map_or(growth, |g| g.max(growth)));
             if growth > self.energy_growth {
                 trips.push(Trip {
@@ -228,6 +263,13 @@ mod tests {
         p
     }
 
+    /// The monitors' trips over the particles of `p`, measured one by one.
+    fn checked(m: &Monitors<2>, p: &Particles<2>, peaks: &mut Peaks) -> Vec<Trip> {
+        let mut found = Measures::default();
+        (0..p.len()).for_each(|i| m.measure(p, i, &mut found));
+        m.check(found, p, peaks, &crate::decomposition::Serial)
+    }
+
     fn monitors(energy: Option<EnergyBudget<2>>) -> Monitors<2> {
         Monitors {
             density_deviation: 0.1,
@@ -244,11 +286,11 @@ mod tests {
     fn density_and_mach_trip_beyond_their_bounds_and_name_the_particle() {
         let mut p = column(1.0);
         let mut peaks = Peaks::default();
-        assert!(monitors(None).check(&p, 4, &mut peaks, &crate::decomposition::Serial).is_empty());
+        assert!(checked(&monitors(None), &p, &mut peaks).is_empty());
         assert_eq!(peaks.max_mach, 0.1);
         p.rho[2] = 1150.0;
         p.vel[3][1] = 6.0;
-        let trips = monitors(None).check(&p, 4, &mut peaks, &crate::decomposition::Serial);
+        let trips = checked(&monitors(None), &p, &mut peaks);
         assert_eq!(
             trips.iter().map(|t| t.monitor).collect::<Vec<_>>(),
             [Monitor::Density, Monitor::Mach]
@@ -274,11 +316,11 @@ mod tests {
         // the top particle falls 3 m and moves at √60 m/s: E unchanged
         p.pos[3][1] = 0.0;
         p.vel[3][0] = 60f64.sqrt();
-        assert!(monitors.check(&p, 4, &mut peaks, &crate::decomposition::Serial).is_empty());
+        assert!(checked(&monitors, &p, &mut peaks).is_empty());
         assert!(peaks.max_energy_growth.unwrap().abs() < 1e-12);
         // 12 J more: growth 0.2
         p.vel[3][0] = 84f64.sqrt();
-        let trips = monitors.check(&p, 4, &mut peaks, &crate::decomposition::Serial);
+        let trips = checked(&monitors, &p, &mut peaks);
         assert_eq!(trips[0].monitor, Monitor::Energy);
         assert!((trips[0].value - 0.2).abs() < 1e-12);
         assert!(EnergyBudget::new(&column(0.0), 4, Vector::zeros()).is_none());

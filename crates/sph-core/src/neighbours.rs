@@ -17,6 +17,7 @@ use rayon::prelude::*;
 use crate::domain::Domain;
 use crate::grid::Grid;
 use crate::particles::Vector;
+use crate::pool::Cheap;
 use crate::tiles::Tiles;
 
 /// Particles per rayon task of a build.
@@ -134,7 +135,7 @@ impl<const D: usize> NeighbourList<D> {
             && pos
                 .par_iter()
                 .zip(&self.built_at)
-                .with_min_len(8192)
+                .cheap()
                 .all(|(x, y)| domain.displacement(x, y).norm_squared() <= half_skin2);
         if !valid {
             self.build(pos);

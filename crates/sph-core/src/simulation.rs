@@ -22,7 +22,7 @@ use crate::domain::Domain;
 use crate::grid::Grid;
 use crate::integrate::{Limit, Limits, Tableau, adams_bashforth};
 use crate::kernel::Quartic;
-use crate::monitors::{Monitor, Monitors, Peaks, hint};
+use crate::monitors::{Measures, Monitor, Monitors, Peaks, hint};
 use crate::neighbours::{NeighbourList, Neighbours};
 use crate::particles::{Kind, Particles, Vector, permute};
 use crate::physics::eos::Tait;
@@ -30,7 +30,7 @@ use crate::physics::quadratic_wall::QuadraticFit;
 use crate::physics::rates::{Rates, Scratch};
 use crate::physics::shifting::Shifting;
 use crate::physics::walls::{Backstop, ExtrapolatedPressure, LennardJones, Mirrors};
-use crate::pool::MIN_LEN;
+use crate::pool::Cheap;
 use crate::reference::{ChannelReference, DecayFit, TaylorGreenReference};
 use crate::report::{
     Counts, Crossing, ErrorRecord, ErrorSums, MAX_CROSSINGS, ProbeSummary, Profile, ProfileRow, Status, StepStats, Summary,
@@ -179,12 +179,13 @@ const EARLIER: usize = 2;
 
 /// What the end-of-step check finds among the fluid particles: those behind a wall (index and
 /// depth, in order), the first with a non-finite or non-positive state, the first outside the
-/// grids.
+/// grids, and the monitors' measures.
 #[derive(Default)]
 struct Found {
     behind: Vec<(usize, f64)>,
     bad: Option<usize>,
     outside: Option<usize>,
+    measures: Measures,
 }
 
 impl Found {
@@ -193,6 +194,7 @@ impl Found {
         self.behind.extend(next.behind);
         self.bad = self.bad.or(next.bad);
         self.outside = self.outside.or(next.outside);
+        self.measures = self.measures.then(next.measures);
         self
     }
 }
@@ -386,12 +388,12 @@ impl<const D: usize> Simulation<D> {
             format!("{name} monitor: {problem} at step {steps} (t = {time:.6e} s, dt = {dt:.3e} s); {hint}")
         };
         let mut diagnosis = None;
-        let fault = self.non_finite();
+        let (fault, measures) = self.inspect();
         if let Some((monitor, problem)) = self.first_fault(fault) {
             diagnosis = Some((monitor, stop(monitor, &problem)));
         } else {
             let comm = subdomain::comm_of(&self.sub);
-            let trips = self.s.monitors.check(&self.s.particles, self.own_fluid(), &mut self.peaks, comm);
+            let trips = self.s.monitors.check(measures, &self.s.particles, &mut self.peaks, comm);
             for trip in self.global_trips(trips) {
                 let text = stop(
                     trip.monitor,
@@ -521,17 +523,18 @@ impl<const D: usize> Simulation<D> {
 
     /// Marks fluid particles inside a wall as lost, and returns the first fluid particle with
     /// a non-finite or non-positive field, or outside the grids (beyond the domain and its
-    /// walls' margin along a non-periodic axis), with the monitor that names the fault.
-    fn non_finite(&mut self) -> Option<(Monitor, String)> {
+    /// walls' margin along a non-periodic axis), with the monitor that names the fault; and the
+    /// monitors' measures of the fluid, taken in the same pass.
+    fn inspect(&mut self) -> (Option<(Monitor, String)>, Measures) {
         let own = self.own_fluid();
         let p = &self.s.particles;
         let (boundaries, time) = (&self.s.boundaries, self.time);
-        let (domain, margin) = (&self.s.domain, self.s.margin);
+        let (domain, margin, monitors) = (&self.s.domain, self.s.margin, &self.s.monitors);
         let outside = |x: &Vector<D>| (0..D).any(|k| !domain.periodic[k] && (x[k] < domain.lo[k] - margin || x[k] > domain.hi[k] + margin));
         // one pass over the particles
         let found = (0..own)
             .into_par_iter()
-            .with_min_len(MIN_LEN)
+            .cheap()
             .fold(Found::default, |mut found, i| {
                 let (x, v, rho) = (&p.pos[i], &p.vel[i], p.rho[i]);
                 let depth = boundaries
@@ -547,10 +550,16 @@ impl<const D: usize> Simulation<D> {
                 if found.outside.is_none() && outside(x) {
                     found.outside = Some(i);
                 }
+                monitors.measure(p, i, &mut found.measures);
                 found
             })
             .reduce(Found::default, Found::then);
-        let Found { behind, bad, outside } = found;
+        let Found {
+            behind,
+            bad,
+            outside,
+            measures,
+        } = found;
         for (i, depth) in behind {
             let id = p.id[i];
             if !std::mem::replace(&mut self.lost[id as usize], true) && self.crossings.len() < MAX_CROSSINGS {
@@ -574,9 +583,12 @@ impl<const D: usize> Simulation<D> {
             )
         };
         if let Some(i) = bad {
-            return Some((Monitor::NonFinite, describe(i, "has a non-finite or non-positive state")));
+            return (
+                Some((Monitor::NonFinite, describe(i, "has a non-finite or non-positive state"))),
+                measures,
+            );
         }
-        outside.map(|i| {
+        let fault = outside.map(|i| {
             let what = format!(
                 "left the domain {:?} to {:?} and its walls' margin of {:.4e} m",
                 domain.lo.as_slice(),
@@ -584,7 +596,8 @@ impl<const D: usize> Simulation<D> {
                 margin
             );
             (Monitor::Domain, describe(i, &what))
-        })
+        });
+        (fault, measures)
     }
 
     /// Sets the velocity of the moving walls that oscillate to their motion's at time `t`
@@ -650,49 +663,74 @@ impl<const D: usize> Simulation<D> {
 
     /// One step of size `dt` with the scene's tableau.
     fn advance(&mut self, dt: f64) {
-        let (nf, nr) = (self.s.n_fluid, self.n_real);
-        {
-            let p = &self.s.particles;
-            self.x0.clear();
-            self.x0.extend_from_slice(&p.pos[..nr]);
-            self.v0.clear();
-            self.v0.extend_from_slice(&p.vel[..nf]);
-            self.rho0.clear();
-            self.rho0.extend_from_slice(&p.rho[..nr]);
-        }
-        if self.s.tableau.multistep {
-            self.adams_bashforth(dt);
+        let largest = if self.s.tableau.multistep {
+            self.adams_bashforth(dt)
         } else {
+            self.keep(0);
             self.runge_kutta(dt);
-        }
+            self.largest_acceleration()
+        };
         self.shift(dt);
         // the adaptive step's force limit, and the hint of a diagnosis with a fixed one
-        let body = self.s.body.map_or(0.0, |b| b.norm());
-        let local = self.acc[..self.own_fluid()]
-            .par_iter()
-            .with_min_len(MIN_LEN)
-            .map(|a| a.norm())
-            .reduce(|| body, f64::max);
-        self.max_accel = decomposition::max(subdomain::comm_of(&self.sub), local);
+        self.max_accel = decomposition::max(subdomain::comm_of(&self.sub), largest);
         if self.s.tableau.multistep {
-            // the oldest entry's buffers take the newest rates
+            // the oldest entry's buffers take the newest rates; the rates' buffers, the oldest
+            // entry's (the next evaluation overwrites them)
             if self.earlier.len() < EARLIER {
                 self.earlier.push(Earlier::default());
             }
             self.earlier.rotate_right(1);
             let latest = &mut self.earlier[0];
             latest.dt = dt;
-            latest.drho.clone_from(&self.drho);
-            latest.acc.clone_from(&self.acc);
+            std::mem::swap(&mut latest.drho, &mut self.drho);
+            std::mem::swap(&mut latest.acc, &mut self.acc);
+            self.drho.resize(latest.drho.len(), 0.0);
+            self.acc.resize(latest.acc.len(), Vector::zeros());
         }
+    }
+
+    /// Keeps the state of the particles from index `from` on at the start of the step, for
+    /// [`Self::restore`].
+    fn keep(&mut self, from: usize) {
+        let (nf, nr) = (self.s.n_fluid, self.n_real);
+        let p = &self.s.particles;
+        self.x0.resize(nr, Vector::zeros());
+        self.v0.resize(nf, Vector::zeros());
+        self.rho0.resize(nr, 0.0);
+        self.x0[from..]
+            .par_iter_mut()
+            .zip(&mut self.rho0[from..])
+            .zip(p.pos[from..nr].par_iter().zip(&p.rho[from..nr]))
+            .cheap()
+            .for_each(|((x0, r0), (x, r))| (*x0, *r0) = (*x, *r));
+        if from < nf {
+            self.v0[from..]
+                .par_iter_mut()
+                .zip(&p.vel[from..nf])
+                .cheap()
+                .for_each(|(v0, v)| *v0 = *v);
+        }
+    }
+
+    /// The largest of the fluid's accelerations and the body force.
+    fn largest_acceleration(&self) -> f64 {
+        let body = self.s.body.map_or(0.0, |b| b.norm());
+        self.acc[..self.own_fluid()]
+            .par_iter()
+            .cheap()
+            .map(|a| a.norm())
+            .reduce(|| body, f64::max)
     }
 
     /// The Adams-Bashforth step ([`adams_bashforth`]) for the densities and velocities,
     /// vⁿ⁺¹ = vⁿ + Δv, and the trapezoidal rule for the positions,
     /// xⁿ⁺¹ = xⁿ + dt (vⁿ + vⁿ⁺¹)/2 = xⁿ + dt (vⁿ + Δv/2): one evaluation.
-    /// Moving walls take the velocity of their motion at t + dt/2 for their step.
-    fn adams_bashforth(&mut self, dt: f64) {
+    /// Moving walls take the velocity of their motion at t + dt/2 for their step. The fluid's
+    /// state is kept for [`Self::restore`] in the same pass that updates it; returns the
+    /// largest of the fluid's accelerations and the body force.
+    fn adams_bashforth(&mut self, dt: f64) -> f64 {
         let (nf, nr, nm) = (self.s.n_fluid, self.n_real, self.s.n_moving);
+        self.keep(nf);
         if nm > nf {
             self.move_walls(self.time);
         }
@@ -708,30 +746,43 @@ impl<const D: usize> Simulation<D> {
         };
         let ((h1, drho1, acc1), (h2, drho2, acc2)) = (rates(0), rates(1));
         let (w0, w1, w2) = adams_bashforth(dt, h1, h2);
+        let (body, own) = (self.s.body.map_or(0.0, |b| b.norm()), self.own_fluid());
         let p = &mut self.s.particles;
         let domain = &self.s.domain;
         let (pos_fluid, pos_wall) = p.pos[..nm].split_at_mut(nf);
         let (vel_fluid, vel_wall) = p.vel[..nm].split_at_mut(nf);
-        pos_fluid
+        let (rho_fluid, rho_wall) = p.rho[..nr].split_at_mut(nf);
+        let drho_new = |r: &mut f64, (d0, (d1, d2)): (&f64, (&f64, &f64))| *r += d0 * w0 + d1 * w1 + d2 * w2;
+        let largest = pos_fluid
             .par_iter_mut()
             .zip(vel_fluid)
+            .zip(rho_fluid)
+            .zip(self.x0[..nf].par_iter_mut().zip(&mut self.v0).zip(&mut self.rho0[..nf]))
             .zip(self.acc.par_iter().zip(acc1.par_iter().zip(acc2)))
-            .with_min_len(MIN_LEN)
-            .for_each(|((x, v), (a0, (a1, a2)))| {
+            .zip(self.drho[..nf].par_iter().zip(drho1.par_iter().zip(drho2)))
+            .enumerate()
+            .cheap()
+            .map(|(i, (((((x, v), r), ((x0, v0), r0)), (a0, (a1, a2))), d))| {
+                (*x0, *v0, *r0) = (*x, *v, *r);
                 let dv = a0 * w0 + a1 * w1 + a2 * w2;
                 *x += (*v + dv * 0.5) * dt;
                 domain.wrap(x);
                 *v += dv;
-            });
-        pos_wall.par_iter_mut().zip(&*vel_wall).with_min_len(MIN_LEN).for_each(|(x, v)| {
+                drho_new(r, d);
+                // a split run's halo takes its owners' rates
+                if i < own { a0.norm() } else { 0.0 }
+            })
+            .reduce(|| body, f64::max);
+        pos_wall.par_iter_mut().zip(&*vel_wall).cheap().for_each(|(x, v)| {
             *x += v * dt;
             domain.wrap(x);
         });
-        p.rho[..nr]
+        rho_wall
             .par_iter_mut()
-            .zip(self.drho.par_iter().zip(drho1.par_iter().zip(drho2)))
-            .with_min_len(MIN_LEN)
-            .for_each(|(r, (d0, (d1, d2)))| *r += d0 * w0 + d1 * w1 + d2 * w2);
+            .zip(self.drho[nf..].par_iter().zip(drho1[nf..].par_iter().zip(&drho2[nf..])))
+            .cheap()
+            .for_each(|(r, d)| drho_new(r, d));
+        largest
     }
 
     /// A Runge-Kutta step: the stages of the tableau, each from the one before.
@@ -757,18 +808,10 @@ impl<const D: usize> Simulation<D> {
                 self.sum_x[..nm]
                     .par_iter_mut()
                     .zip(&p.vel[..nm])
-                    .with_min_len(MIN_LEN)
+                    .cheap()
                     .for_each(|(sx, v)| *sx += v * b);
-                self.sum_v
-                    .par_iter_mut()
-                    .zip(&self.acc)
-                    .with_min_len(MIN_LEN)
-                    .for_each(|(sv, a)| *sv += a * b);
-                self.sum_rho
-                    .par_iter_mut()
-                    .zip(&self.drho)
-                    .with_min_len(MIN_LEN)
-                    .for_each(|(sr, d)| *sr += d * b);
+                self.sum_v.par_iter_mut().zip(&self.acc).cheap().for_each(|(sv, a)| *sv += a * b);
+                self.sum_rho.par_iter_mut().zip(&self.drho).cheap().for_each(|(sr, d)| *sr += d * b);
             }
             if s + 1 < stages {
                 let h = tableau.a[s + 1] * dt;
@@ -777,7 +820,7 @@ impl<const D: usize> Simulation<D> {
                     .par_iter_mut()
                     .zip(&self.x0)
                     .zip(&p.vel[..nm])
-                    .with_min_len(MIN_LEN)
+                    .cheap()
                     .for_each(|((x, x0), v)| {
                         *x = x0 + v * h;
                         domain.wrap(x);
@@ -786,13 +829,13 @@ impl<const D: usize> Simulation<D> {
                     .par_iter_mut()
                     .zip(&self.v0)
                     .zip(&self.acc)
-                    .with_min_len(MIN_LEN)
+                    .cheap()
                     .for_each(|((v, v0), a)| *v = v0 + a * h);
                 p.rho[..nr]
                     .par_iter_mut()
                     .zip(&self.rho0)
                     .zip(&self.drho)
-                    .with_min_len(MIN_LEN)
+                    .cheap()
                     .for_each(|((r, r0), d)| *r = r0 + d * h);
             }
         }
@@ -802,7 +845,7 @@ impl<const D: usize> Simulation<D> {
             .par_iter_mut()
             .zip(&self.x0)
             .zip(&self.sum_x)
-            .with_min_len(MIN_LEN)
+            .cheap()
             .for_each(|((x, x0), s)| {
                 *x = x0 + s * dt;
                 domain.wrap(x);
@@ -811,13 +854,13 @@ impl<const D: usize> Simulation<D> {
             .par_iter_mut()
             .zip(&self.v0)
             .zip(&self.sum_v)
-            .with_min_len(MIN_LEN)
+            .cheap()
             .for_each(|((v, v0), s)| *v = v0 + s * dt);
         p.rho[..nr]
             .par_iter_mut()
             .zip(&self.rho0)
             .zip(&self.sum_rho)
-            .with_min_len(MIN_LEN)
+            .cheap()
             .for_each(|((r, r0), s)| *r = r0 + s * dt);
     }
 
@@ -844,14 +887,10 @@ impl<const D: usize> Simulation<D> {
             .map_or(Neighbours::Cells(&self.s.grid), Neighbours::Lists);
         shifting.shifts(p, neighbours, dt, &mut self.normals, &mut self.shifts);
         let domain = &self.s.domain;
-        p.pos[..self.s.n_fluid]
-            .par_iter_mut()
-            .zip(&self.shifts)
-            .with_min_len(MIN_LEN)
-            .for_each(|(x, d)| {
-                *x += d;
-                domain.wrap(x);
-            });
+        p.pos[..self.s.n_fluid].par_iter_mut().zip(&self.shifts).cheap().for_each(|(x, d)| {
+            *x += d;
+            domain.wrap(x);
+        });
     }
 
     /// Fills `drho` and `acc` from the current state.
@@ -882,14 +921,20 @@ impl<const D: usize> Simulation<D> {
             .compute(p, neighbours, nf, &mut self.scratch, &mut self.drho, &mut self.acc);
         self.interactions += e.interactions;
         self.gathers += u64::from(e.gathered);
-        if let Some(lj) = &self.s.lennard_jones {
-            lj.apply(p, &mut self.acc, self.s.n_fluid);
-        }
-        if let Some(b) = &self.s.backstop {
-            b.apply(p, &mut self.acc, self.s.n_fluid);
-        }
-        if let Some(g) = self.s.body {
-            self.acc.par_iter_mut().with_min_len(MIN_LEN).for_each(|a| *a += g);
+        // the accelerations from outside the pair loop, in one pass
+        let (lj, backstop, body) = (&self.s.lennard_jones, &self.s.backstop, self.s.body);
+        if lj.is_some() || backstop.is_some() || body.is_some() {
+            self.acc[..nf].par_iter_mut().zip(&p.pos[..nf]).cheap().for_each(|(a, x)| {
+                if let Some(lj) = lj {
+                    lj.add(x, a);
+                }
+                if let Some(b) = backstop {
+                    b.add(x, a);
+                }
+                if let Some(g) = body {
+                    *a += g;
+                }
+            });
         }
     }
 
@@ -899,17 +944,13 @@ impl<const D: usize> Simulation<D> {
         let (nf, nr) = (self.s.n_fluid, self.n_real);
         let eos = self.s.eos;
         let p = &mut self.s.particles;
-        p.p[..nf]
-            .par_iter_mut()
-            .zip(&p.rho[..nf])
-            .with_min_len(MIN_LEN)
-            .for_each(|(pr, r)| *pr = eos.pressure(*r));
         let floor = if self.s.wall_suction { f64::NEG_INFINITY } else { 0.0 };
-        p.p[nf..nr]
+        p.p[..nr]
             .par_iter_mut()
-            .zip(&p.rho[nf..nr])
-            .with_min_len(MIN_LEN)
-            .for_each(|(pr, r)| *pr = eos.pressure(*r).max(floor));
+            .zip(&p.rho[..nr])
+            .enumerate()
+            .cheap()
+            .for_each(|(i, (pr, r))| *pr = if i < nf { eos.pressure(*r) } else { eos.pressure(*r).max(floor) });
         floor
     }
 

@@ -30,7 +30,7 @@ use super::{Pair, Side};
 use crate::kernel::Kernel;
 use crate::neighbours::{NeighbourList, Neighbours};
 use crate::particles::{Particles, Vector};
-use crate::pool::MIN_LEN;
+use crate::pool::{Cheap, MIN_LEN};
 use crate::tiles::{PHASES, Tiles, carve};
 
 /// Computes the rates of change of a scene's particles.
@@ -103,7 +103,7 @@ impl<'a, const D: usize> Fields<'a, D> {
             .par_iter_mut()
             .zip(scratch.p_rho2.par_iter_mut())
             .zip(rho.par_iter().zip(&particles.p[..n]))
-            .with_min_len(MIN_LEN)
+            .cheap()
             .for_each(|((i, q), (r, p))| {
                 *i = 1.0 / r;
                 *q = p * *i * *i;
@@ -131,8 +131,10 @@ impl<'a, const D: usize> Fields<'a, D> {
 
 /// Zeroes the rates a symmetric sum adds into.
 fn clear<const D: usize>(drho: &mut [f64], acc: &mut [Vector<D>]) {
-    drho.par_iter_mut().with_min_len(MIN_LEN).for_each(|d| *d = 0.0);
-    acc.par_iter_mut().with_min_len(MIN_LEN).for_each(|a| *a = Vector::zeros());
+    drho.par_iter_mut()
+        .zip(acc)
+        .cheap()
+        .for_each(|(d, a)| (*d, *a) = (0.0, Vector::zeros()));
 }
 
 /// Fluid particles per block of the symmetric sum: fixed by their number alone, a sixteenth

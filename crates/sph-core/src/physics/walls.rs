@@ -8,7 +8,6 @@ use crate::domain::Domain;
 use crate::grid::Grid;
 use crate::neighbours::Neighbours;
 use crate::particles::{Kind, NO_PLANE, Particles, Vector};
-use crate::pool::MIN_LEN;
 
 /// A flat wall: the points x with (x − point) · normal = 0, `normal` a unit vector into the
 /// fluid, moving tangentially with `velocity`.
@@ -198,23 +197,18 @@ pub struct Backstop<const D: usize> {
 }
 
 impl<const D: usize> Backstop<D> {
-    /// Adds the repulsion to the accelerations of the first `n_fluid` particles.
-    pub fn apply(&self, particles: &Particles<D>, acc: &mut [Vector<D>], n_fluid: usize) {
-        acc[..n_fluid]
-            .par_iter_mut()
-            .zip(particles.pos[..n_fluid].par_iter())
-            .with_min_len(MIN_LEN)
-            .for_each(|(a, x)| {
-                for w in &self.planes {
-                    // d no smaller than r_b/1000, so a particle on or behind the plane gets a
-                    // finite push back
-                    let d = w.distance(x).max(1e-3 * self.range);
-                    if d < self.range {
-                        let s2 = (self.range / d).powi(2);
-                        *a += w.normal * (self.strength * (s2 * s2 - s2) / d);
-                    }
-                }
-            });
+    /// Adds the repulsion on a fluid particle at `x` to its acceleration `a`.
+    #[inline]
+    pub fn add(&self, x: &Vector<D>, a: &mut Vector<D>) {
+        for w in &self.planes {
+            // d no smaller than r_b/1000, so a particle on or behind the plane gets a finite
+            // push back
+            let d = w.distance(x).max(1e-3 * self.range);
+            if d < self.range {
+                let s2 = (self.range / d).powi(2);
+                *a += w.normal * (self.strength * (s2 * s2 - s2) / d);
+            }
+        }
     }
 }
 
@@ -250,19 +244,15 @@ impl<const D: usize> LennardJones<D> {
         0.25 * self.r0 / (self.strength * (self.p1 - self.p2) as f64).sqrt()
     }
 
-    /// Adds the repulsion to the accelerations of the first `n_fluid` particles.
-    pub fn apply(&self, particles: &Particles<D>, acc: &mut [Vector<D>], n_fluid: usize) {
-        acc[..n_fluid]
-            .par_iter_mut()
-            .zip(particles.pos[..n_fluid].par_iter())
-            .for_each(|(a, x)| {
-                self.grid.for_each_neighbour(x, &self.points, |_, d, r2| {
-                    if r2 > 0.0 {
-                        let s = self.r0 / r2.sqrt();
-                        *a += d * (self.strength * (s.powi(self.p1) - s.powi(self.p2)) / r2);
-                    }
-                });
-            });
+    /// Adds the repulsion on a fluid particle at `x` to its acceleration `a`.
+    #[inline]
+    pub fn add(&self, x: &Vector<D>, a: &mut Vector<D>) {
+        self.grid.for_each_neighbour(x, &self.points, |_, d, r2| {
+            if r2 > 0.0 {
+                let s = self.r0 / r2.sqrt();
+                *a += d * (self.strength * (s.powi(self.p1) - s.powi(self.p2)) / r2);
+            }
+        });
     }
 }
 
@@ -291,11 +281,9 @@ mod tests {
             strength: 4.0,
         };
         let accel = |y: f64| {
-            let mut p = Particles::<2>::default();
-            p.push(Kind::Fluid, Vector::<2>::new(0.3, y), Vector::zeros(), 1.0, 1.0, NO_PLANE);
-            let mut acc = vec![Vector::<2>::zeros()];
-            b.apply(&p, &mut acc, 1);
-            acc[0]
+            let mut a = Vector::<2>::zeros();
+            b.add(&Vector::<2>::new(0.3, y), &mut a);
+            a
         };
         assert_eq!(accel(0.25), Vector::<2>::zeros());
         assert_eq!(accel(0.5), Vector::<2>::zeros());
@@ -389,11 +377,9 @@ mod tests {
             periodic: [false; 2],
         };
         let lj = LennardJones::new(vec![Vector::<2>::new(0.5, 0.0)], domain, 1.0, 0.1, 12, 4);
-        let mut p = Particles::<2>::default();
-        p.push(Kind::Fluid, Vector::<2>::new(0.5, 0.05), Vector::zeros(), 1.0, 1.0, NO_PLANE);
-        p.push(Kind::Fluid, Vector::<2>::new(0.5, 0.2), Vector::zeros(), 1.0, 1.0, NO_PLANE);
-        let mut acc = vec![Vector::<2>::zeros(); 2];
-        lj.apply(&p, &mut acc, 2);
+        let mut acc = [Vector::<2>::zeros(); 2];
+        lj.add(&Vector::<2>::new(0.5, 0.05), &mut acc[0]);
+        lj.add(&Vector::<2>::new(0.5, 0.2), &mut acc[1]);
         let expected = (2f64.powi(12) - 2f64.powi(4)) * 0.05 / 0.0025;
         assert!((acc[0][1] - expected).abs() < 1e-9 * expected);
         assert_eq!(acc[1], Vector::<2>::zeros());
