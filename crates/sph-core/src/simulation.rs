@@ -759,7 +759,7 @@ impl<const D: usize> Simulation<D> {
             .zip(rho_fluid)
             .zip(self.x0[..nf].par_iter_mut().zip(&mut self.v0).zip(&mut self.rho0[..nf]))
             .zip(self.acc.par_iter().zip(acc1.par_iter().zip(acc2)))
-            .zip(self.drho[..nf].par_iter().zip(drho1.par_iter().zip(drho2)))
+            .zip(self.drho[..nf].par_iter().zip(drho1[..nf].par_iter().zip(&drho2[..nf])))
             .enumerate()
             .cheap()
             .map(|(i, (((((x, v), r), ((x0, v0), r0)), (a0, (a1, a2))), d))| {
@@ -921,13 +921,14 @@ impl<const D: usize> Simulation<D> {
             .compute(p, neighbours, nf, &mut self.scratch, &mut self.drho, &mut self.acc);
         self.interactions += e.interactions;
         self.gathers += u64::from(e.gathered);
-        // the accelerations from outside the pair loop, in one pass
-        let (lj, backstop, body) = (&self.s.lennard_jones, &self.s.backstop, self.s.body);
-        if lj.is_some() || backstop.is_some() || body.is_some() {
+        // the Lennard-Jones walls search a grid for each particle: not cheap work
+        if let Some(lj) = &self.s.lennard_jones {
+            self.acc[..nf].par_iter_mut().zip(&p.pos[..nf]).for_each(|(a, x)| lj.add(x, a));
+        }
+        // the backstop and the body force, in one pass
+        let (backstop, body) = (&self.s.backstop, self.s.body);
+        if backstop.is_some() || body.is_some() {
             self.acc[..nf].par_iter_mut().zip(&p.pos[..nf]).cheap().for_each(|(a, x)| {
-                if let Some(lj) = lj {
-                    lj.add(x, a);
-                }
                 if let Some(b) = backstop {
                     b.add(x, a);
                 }
