@@ -114,19 +114,21 @@ fn three_dimensional_poiseuille_matches_the_2d_run() {
 
 #[test]
 fn poiseuille_at_re_001_follows_the_series_at_l20() {
-    // Re = U₀L/ν = 0.01 (ν = 0.01, F = 8νU₀, U₀ = 10⁻⁴), L/20, to L²/ν, where the particles stay
-    // on their lattice, with the default (quadratic) no-slip: 1.39e-6 (Morris's linear
-    // continuation: 3.0e-3; the fit's volumes m_b/ρ_b instead of the Morris term's: 1.51e-6)
+    // Re = U₀L/ν = 0.01 (ν = 0.01, F = 8νU₀, U₀ = 10⁻⁴), L/20, to L²/ν and 2 L²/ν, where the
+    // particles stay near their lattice, with the default (quadratic) no-slip: 1.363e-6 and
+    // 4.30e-9 (Morris's linear continuation: 3.0e-3 at L²/ν; without the first-moment
+    // correction of the viscous sum, as the rows slide: 1.389e-6 and 2.52e-6)
     let o = [
         ("particles.spacing", "0.05"),
         ("fluid.viscosity", "0.01"),
         ("forces.body", "[8.0e-6, 0.0]"),
         ("fluid.max_speed", "1.0e-4"),
-        ("time.t_end", "100.0"),
-        ("reference.times", "[100.0]"),
-        ("averaging.t_start", "100.0"),
+        ("time.t_end", "200.0"),
+        ("reference.times", "[100.0, 200.0]"),
+        ("averaging.t_start", "200.0"),
     ];
     let errs = errors("poiseuille.toml", &o);
-    assert_eq!(errs.len(), 1);
-    assert!(errs[0].1 < 1.45e-6, "l2_rel {:.3e} at t = L²/ν", errs[0].1);
+    assert_eq!(errs.len(), 2);
+    assert!(errs[0].1 < 1.42e-6, "l2_rel {:.3e} at t = L²/ν", errs[0].1);
+    assert!(errs[1].1 < 5e-9, "l2_rel {:.3e} at t = 2 L²/ν", errs[1].1);
 }

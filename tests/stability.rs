@@ -126,6 +126,16 @@ fn a_stiff_equation_of_state_is_stepped_by_the_acoustic_limit_and_follows_the_se
     }
 }
 
+/// The mean streamwise velocity of the fluid particles in each row of height `dx`, from y = 0.
+fn row_profile(sim: &sph_core::AnySimulation, dx: f64, rows: usize) -> Vec<f64> {
+    let mut sum = vec![(0.0, 0usize); rows];
+    for p in fluid_2d(sim) {
+        let row = &mut sum[((p[1] / dx) as usize).min(rows - 1)];
+        *row = (row.0 + p[2], row.1 + 1);
+    }
+    sum.iter().map(|&(u, n)| u / n as f64).collect()
+}
+
 #[test]
 fn ten_viscous_times_leave_profile_energy_and_mass_steady() {
     let c = case("stability/poiseuille_long.toml", &[]);
@@ -134,25 +144,33 @@ fn ten_viscous_times_leave_profile_energy_and_mass_steady() {
     assert!(c.time.t_end >= 10.0 * t_visc);
     let fluid0 = fluid_2d(&sim).len();
     let mass0: f64 = sim.fields().mass.iter().sum();
-    // kinetic energy at 2, 4, …, 10 L²/ν
-    let mut energies = Vec::new();
+    let (dx, rows) = (c.particles.spacing, (c.domain.max[1] / c.particles.spacing).round() as usize);
+    // kinetic energy and the row profile at 2, 4, …, 10 L²/ν
+    let (mut energies, mut profiles) = (Vec::new(), Vec::new());
     for k in 1..=5 {
         sim.run(2.0 * k as f64 * t_visc, None, |_| true);
         assert!(sim.summary().diagnosis.is_none(), "{:?}", sim.summary().diagnosis);
         energies.push(kinetic_energy(&sim));
+        profiles.push(row_profile(&sim, dx, rows));
     }
     assert!(sim.finished());
     let first = energies[0];
     for e in &energies {
         assert!((e - first).abs() < 1e-3 * first, "kinetic energy drifts: {energies:?}");
     }
+    // the profile holds to 5e-6 of the peak speed (rms over the rows) from 2 L²/ν on
+    let peak = profiles[0].iter().cloned().fold(0.0, f64::max);
+    for p in &profiles {
+        let drift = (p.iter().zip(&profiles[0]).map(|(u, u0)| (u - u0).powi(2)).sum::<f64>() / rows as f64).sqrt();
+        assert!(
+            drift < 5e-6 * peak,
+            "the profile drifts by {drift:e} of a peak {peak}: {profiles:?}"
+        );
+    }
     let s = sim.summary();
     assert_eq!(s.errors.len(), 3);
-    let steady = s.errors[0].l2_rel;
-    for e in &s.errors {
-        assert!(e.l2_rel < 0.03, "{:?}", s.errors);
-        assert!((e.l2_rel - steady).abs() < 0.1 * steady, "the profile error drifts: {:?}", s.errors);
-    }
+    // the first-moment correction holds this channel to 1.9e-5 (7.6e-5 without it)
+    assert!(s.errors.iter().all(|e| e.l2_rel < 5e-5), "{:?}", s.errors);
     // no particle gained or lost, and every fluid particle is still between the plates
     let fluid = fluid_2d(&sim);
     assert_eq!(fluid.len(), fluid0);

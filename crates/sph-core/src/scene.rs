@@ -634,6 +634,7 @@ fn wall_passes<const D: usize>(
                     w.quadratic_fit = Some(QuadraticFit {
                         kernel,
                         eta2: crate::physics::eta2(kernel.h()),
+                        nu: case.fluid.viscosity,
                         planes: face_planes.clone(),
                     });
                     passes.push("quadratic_no_slip".into());

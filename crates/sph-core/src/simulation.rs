@@ -925,17 +925,26 @@ impl<const D: usize> Simulation<D> {
         if let Some(lj) = &self.s.lennard_jones {
             self.acc[..nf].par_iter_mut().zip(&p.pos[..nf]).for_each(|(a, x)| lj.add(x, a));
         }
-        // the backstop and the body force, in one pass
+        // the backstop, the body force and the quadratic fit's viscous correction, in one pass
         let (backstop, body) = (&self.s.backstop, self.s.body);
-        if backstop.is_some() || body.is_some() {
-            self.acc[..nf].par_iter_mut().zip(&p.pos[..nf]).cheap().for_each(|(a, x)| {
-                if let Some(b) = backstop {
-                    b.add(x, a);
-                }
-                if let Some(g) = body {
-                    *a += g;
-                }
-            });
+        let fits = self.s.quadratic_fit.as_ref().map(|_| &p.wall_fit[..nf]);
+        if backstop.is_some() || body.is_some() || fits.is_some() {
+            self.acc[..nf]
+                .par_iter_mut()
+                .zip(&p.pos[..nf])
+                .enumerate()
+                .cheap()
+                .for_each(|(i, (a, x))| {
+                    if let Some(b) = backstop {
+                        b.add(x, a);
+                    }
+                    if let Some(g) = body {
+                        *a += g;
+                    }
+                    if let Some(f) = fits {
+                        *a += f[i].viscous;
+                    }
+                });
         }
     }
 

@@ -1,6 +1,6 @@
 //! A viscous term exact for quadratic velocity fields, beside fixed wall particles too.
 //!
-//! Two errors of the Morris term (with Morris et al.'s 1997 no-slip extrapolation) make it
+//! Three errors of the Morris term (with Morris et al.'s 1997 no-slip extrapolation) make it
 //! miss a Poiseuille profile by 0.2 % of its peak at any resolution where the particles stay on
 //! their lattice (low Reynolds number):
 //!
@@ -19,7 +19,24 @@
 //!   u − u_w = α s + γ s² (s the distance from the wall) to its fluid neighbours and itself by
 //!   kernel-weighted least squares and gives a wall particle at depth d_b behind the wall
 //!   u_b = u_w − α d_b + γ d_b². Where the fit is ill-posed (its normal matrix's determinant
-//!   below 10⁻³ of its diagonal's product), Morris's continuation is used.
+//!   below 10⁻³ of its diagonal's product), Morris's continuation is used;
+//! - the pair weight (Bₐ + B_b)/2 keeps the pair term antisymmetric, but where the rows slide
+//!   past each other B varies from row to row and the sum's second moment misses the identity
+//!   (Poiseuille at L/20, Re = 0.01, t = L²/ν: the bulk's Laplacian 2.4·10⁻⁷ too large, from the
+//!   rows' offsets), and the sum's first moment Σ_b K_ab w_ab r_ab (K_ab = −m_b (1/ρₐ + 1/ρ_b)
+//!   r dW/dr / (r² + η²) the weight of v_b − vₐ) is not zero on shifted rows. So each fluid
+//!   particle also takes ν (Σ_b K_ab r̂ᵀ(Bₐ − B_b)r̂/2 (v_b − vₐ) + ∇vₐ Σ_b K_ab (1 + r̂ᵀBₐr̂) r_ab),
+//!   which turns its pair weights into its own Bₐ's and subtracts the first moment (Fatehi &
+//!   Manzari 2011): the sum is then exact for a quadratic field on any arrangement but for
+//!   the error of ∇vₐ (on rows shifted by a third of a spacing, 10⁻⁶ of the Laplacian beside the
+//!   wall, 10⁻⁷ in the bulk, against 10⁻⁴ to 6·10⁻³ without the correction). ∇vₐ is the
+//!   corrected gradient (Σ_b V_b (v_b − vₐ) ∇ₐWᵀ)(Σ_b V_b (x_b − xₐ) ∇ₐWᵀ)⁻¹ over the fluid
+//!   neighbours and the wall particles of a's fit at the fit's velocity (V_b = m_b/ρ_b), exact
+//!   for a linear field (with the fluid only it misses a quadratic one beside the wall by
+//!   O(Δx ∂²u/∂n²), which the wall's first moment turns into an error of 10⁻⁴ of the Laplacian
+//!   in the first row); zero where that matrix is singular.
+//!   The pair terms no longer sum to zero exactly (the correction is not a pair force), but
+//!   differ from a conserving sum by the lattice error they remove.
 
 use nalgebra::{Matrix3, SMatrix, SVector};
 use rayon::prelude::*;
@@ -72,6 +89,8 @@ pub struct WallFit<const D: usize> {
     /// α and γ of u − u_w = α s + γ s².
     pub slope: Vector<D>,
     pub curvature: Vector<D>,
+    /// The acceleration that gives the viscous sum a's own weights and no first moment.
+    pub viscous: Vector<D>,
 }
 
 /// The pass that sets every fluid particle's [`WallFit`] (in `Particles::wall_fit`).
@@ -80,6 +99,8 @@ pub struct QuadraticFit<const D: usize, Kn> {
     pub kernel: Kn,
     /// η² of the pair terms.
     pub eta2: f64,
+    /// The kinematic viscosity ν of the Morris term.
+    pub nu: f64,
     pub planes: Vec<Plane<D>>,
 }
 
@@ -90,7 +111,7 @@ impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
         let n = D * (D + 1) / 2;
         let n_upper = n * (n + 1) / 2;
         let p = &*particles;
-        let fits: Vec<WallFit<D>> = (0..n_fluid)
+        let mut fits: Vec<WallFit<D>> = (0..n_fluid)
             .into_par_iter()
             .with_min_len(256)
             .map(|a| {
@@ -159,10 +180,65 @@ impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
                     plane,
                     slope,
                     curvature,
+                    viscous: Vector::zeros(),
                 }
             })
             .collect();
+        let viscous: Vec<Vector<D>> = (0..n_fluid)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|a| self.viscous(a, p, &fits, neighbours))
+            .collect();
+        for (f, v) in fits.iter_mut().zip(viscous) {
+            f.viscous = v;
+        }
         particles.wall_fit = fits;
+    }
+
+    /// [`WallFit::viscous`] of fluid particle a, from every particle's B.
+    fn viscous(&self, a: usize, p: &Particles<D>, fits: &[WallFit<D>], neighbours: Neighbours<'_, D>) -> Vector<D> {
+        let radius = self.kernel.radius();
+        let (r_max2, eta2) = (radius * radius, self.eta2);
+        let fit = &fits[a];
+        let (b_a, v_a, rho_a) = (&fit.correction, p.vel[a], p.rho[a]);
+        // Σ K w r, Σ K r̂ᵀ(Bₐ − B_b)r̂/2 (v_b − vₐ), and the gradient's Σ V (v_b − vₐ) ∇Wᵀ and Σ V (x_b − xₐ) ∇Wᵀ
+        let (mut first, mut spread) = (Vector::<D>::zeros(), Vector::<D>::zeros());
+        let (mut dv_grad, mut dx_grad) = (SMatrix::<f64, D, D>::zeros(), SMatrix::<f64, D, D>::zeros());
+        neighbours.for_each(
+            a,
+            &p.pos,
+            #[inline(always)]
+            |b, r_ab, rr| {
+                if rr >= r_max2 || rr == 0.0 {
+                    return;
+                }
+                let r = rr.sqrt();
+                let (dw, rho_b) = (self.kernel.dw_dr(r), p.rho[b]);
+                let k = -p.mass[b] * (rho_a + rho_b) * r * dw / (rho_a * rho_b * (rr + eta2));
+                let along = |m: &SMatrix<f64, D, D>| r_ab.dot(&(m * r_ab)) / rr;
+                let on_a = along(b_a);
+                first += r_ab * (k * (1.0 + on_a));
+                let dv = match p.kind[b] {
+                    Kind::Fluid => {
+                        let dv = p.vel[b] - v_a;
+                        spread += dv * (0.5 * k * (on_a - along(&fits[b].correction)));
+                        dv
+                    }
+                    // a wall particle on a's plane, at the velocity of a's fit
+                    _ if p.plane[b] == fit.plane => {
+                        let wall = &self.planes[fit.plane as usize];
+                        let d_b = -wall.distance(&p.pos[b]);
+                        wall.velocity + fit.curvature * (d_b * d_b) - fit.slope * d_b - v_a
+                    }
+                    _ => return,
+                };
+                let grad = r_ab * (p.mass[b] / rho_b * dw / r);
+                dv_grad += dv * grad.transpose();
+                dx_grad -= r_ab * grad.transpose();
+            },
+        );
+        let grad = dx_grad.try_inverse().map_or_else(SMatrix::zeros, |inv| dv_grad * inv);
+        (spread + grad * first) * self.nu
     }
 }
 
@@ -258,9 +334,9 @@ mod tests {
     use crate::physics::eta2;
     use crate::physics::viscosity::{MorrisViscosity, Viscosity};
 
-    /// Fluid on a lattice of spacing 0.1 above a floor at y = 0 moving at u = 2 (rows sheared by
-    /// `shear` spacings per row), three wall layers below it, velocity `u(y)` along x.
-    fn scene(shear: f64, u: impl Fn(f64) -> f64) -> (Particles<2>, usize, QuadraticFit<2, Quartic<2>>, Grid<2>) {
+    /// Fluid on a lattice of spacing 0.1 above a floor at y = 0 moving at u = 2 (row j shifted
+    /// by `shift(j)` spacings), three wall layers below it, velocity `u(y)` along x.
+    fn scene(shift: impl Fn(f64) -> f64, u: impl Fn(f64) -> f64) -> (Particles<2>, usize, QuadraticFit<2, Quartic<2>>, Grid<2>) {
         let (dx, kernel) = (0.1, Quartic::<2>::new(0.12));
         let floor = Plane {
             point: Vector::<2>::zeros(),
@@ -270,7 +346,7 @@ mod tests {
         let mut p = Particles::<2>::default();
         for j in 0..8 {
             for i in 0..12 {
-                let x = Vector::<2>::new((i as f64 + shear * j as f64).rem_euclid(12.0) * dx, (j as f64 + 0.5) * dx);
+                let x = Vector::<2>::new((i as f64 + shift(j as f64)).rem_euclid(12.0) * dx, (j as f64 + 0.5) * dx);
                 p.push(Kind::Fluid, x, Vector::<2>::new(u(x[1]), 0.0), 1000.0, 10.0, NO_PLANE);
             }
         }
@@ -291,6 +367,7 @@ mod tests {
         let fit = QuadraticFit {
             kernel,
             eta2: eta2(kernel.h()),
+            nu: 0.3,
             planes: vec![floor],
         };
         (p, n_fluid, fit, grid)
@@ -298,7 +375,7 @@ mod tests {
 
     #[test]
     fn the_fit_recovers_a_quadratic_profile_beside_the_wall() {
-        let (mut p, n_fluid, fit, grid) = scene(0.0, |y| 2.0 + 3.0 * y - 5.0 * y * y);
+        let (mut p, n_fluid, fit, grid) = scene(|_| 0.0, |y| 2.0 + 3.0 * y - 5.0 * y * y);
         fit.apply(&mut p, Neighbours::Cells(&grid), n_fluid);
         // rows at 0.05, 0.15, 0.25 lie within the kernel radius 0.3 of the floor
         for (a, f) in p.wall_fit.iter().enumerate() {
@@ -313,12 +390,21 @@ mod tests {
 
     #[test]
     fn the_corrected_viscous_sum_is_exact_for_a_quadratic_profile() {
-        // u = 2 + 3y − 5y², ν ∂²u/∂y² = −10ν, at every fluid particle, on a square and a
-        // sheared lattice; Morris's linear continuation misses it by 28 % beside the wall
+        // u = 2 + 3y − 5y², ν ∂²u/∂y² = −10ν, at every fluid particle: on a square lattice, on
+        // rows sheared evenly and on rows shifted unevenly (a profile's shear, 0.3 j + 0.05 j²
+        // spacings); the pair sum alone (weights (Bₐ + B_b)/2, a first moment where the rows
+        // are shifted) misses it there by 1e-4 to 6e-3, the correction by at most 2.3e-6, and
+        // Morris's linear continuation misses it by 28 % beside the wall
         let u = |y: f64| 2.0 + 3.0 * y - 5.0 * y * y;
         let nu = 0.3;
-        for shear in [0.0, 0.3] {
-            let (mut p, n_fluid, fit, grid) = scene(shear, u);
+        type Shift = fn(f64) -> f64;
+        let shifts: [(&str, Shift); 3] = [
+            ("square", |_| 0.0),
+            ("sheared", |j| 0.3 * j),
+            ("uneven", |j| 0.3 * j + 0.05 * j * j),
+        ];
+        for (name, shift) in shifts {
+            let (mut p, n_fluid, fit, grid) = scene(shift, u);
             fit.apply(&mut p, Neighbours::Cells(&grid), n_fluid);
             let no_slip = QuadraticNoSlip {
                 morris: Morris {
@@ -328,30 +414,37 @@ mod tests {
                 },
             };
             let term = MorrisViscosity::new(nu);
+            let (mut pair_sum_error, mut corrected_error) = (0.0_f64, 0.0_f64);
             // rows far enough from the open top to have a full support
             for a in (0..n_fluid).filter(|&a| p.pos[a][1] < 0.45) {
-                let (mut exact, mut morris) = (Vector::<2>::zeros(), Vector::<2>::zeros());
+                let (mut pairs, mut morris) = (Vector::<2>::zeros(), Vector::<2>::zeros());
                 Neighbours::Cells(&grid).for_each(a, &p.pos, |b, r_ab, r2| {
                     let side = |i: usize| crate::physics::Side::new(p.rho[i], p.mass[i]);
                     let k = fit.kernel.grad_factor(r2.sqrt());
                     let pair = Pair::new(r_ab, r2, k, fit.eta2, p.vel[a] - p.vel[b], side(a), side(b));
-                    exact += term.accel(&pair, &no_slip.relative_velocity(a, b, &p, &pair)) * p.mass[b];
+                    pairs += term.accel(&pair, &no_slip.relative_velocity(a, b, &p, &pair)) * p.mass[b];
                     morris += term.accel(&pair, &no_slip.morris.relative_velocity(a, b, &p, &pair)) * p.mass[b];
                 });
-                let (ratio, linear) = (exact[0] / (-10.0 * nu), morris[0] / (-10.0 * nu));
+                let exact = pairs + p.wall_fit[a].viscous;
                 let y = p.pos[a][1];
-                if shear == 0.0 {
-                    assert!((ratio - 1.0).abs() < 1e-9, "y {y}: {ratio}");
-                } else if y > 0.3 {
-                    // beyond the wall's reach the sheared rows are point-symmetric about a
-                    assert!((ratio - 1.0).abs() < 1e-5, "shear {shear}, y {y}: {ratio}");
-                } else {
-                    // rows sliding over the wall leave a first moment: not exact, but close
-                    assert!((ratio - 1.0).abs() < 0.01, "shear {shear}, y {y}: {ratio}");
-                }
+                let ratio = exact[0] / (-10.0 * nu);
+                // exact on the square lattice; on shifted rows the corrected gradient's own error
+                // for a quadratic field (second order in the offsets) is left
+                let tolerance = if name == "square" { 1e-9 } else { 1e-5 };
+                assert!((ratio - 1.0).abs() < tolerance && exact[1].abs() < 1e-9, "{name}, y {y}: {ratio}");
+                corrected_error = corrected_error.max((ratio - 1.0).abs());
+                pair_sum_error = pair_sum_error.max((pairs[0] / (-10.0 * nu) - 1.0).abs());
                 if y < 0.1 {
+                    let linear = morris[0] / (-10.0 * nu);
                     assert!((linear - 1.0).abs() > 0.2, "Morris at y {y}: {linear}");
                 }
+            }
+            if name != "square" {
+                assert!(pair_sum_error > 1e-4, "{name}: the pair sum alone is off by {pair_sum_error}");
+                assert!(
+                    corrected_error < 1e-3 * pair_sum_error,
+                    "{name}: {corrected_error} against {pair_sum_error}"
+                );
             }
         }
     }
