@@ -93,6 +93,16 @@ pub struct WallFit<const D: usize> {
     pub viscous: Vector<D>,
 }
 
+impl<const D: usize> WallFit<D> {
+    /// The fit continued through `wall` to a point x behind it: u_w − α d + γ d², d the depth
+    /// of x behind the wall.
+    #[inline(always)]
+    pub fn velocity_behind(&self, wall: &Plane<D>, x: &Vector<D>) -> Vector<D> {
+        let d = -wall.distance(x);
+        wall.velocity + self.curvature * (d * d) - self.slope * d
+    }
+}
+
 /// The pass that sets every fluid particle's [`WallFit`] (in `Particles::wall_fit`).
 #[derive(Clone, Debug)]
 pub struct QuadraticFit<const D: usize, Kn> {
@@ -225,11 +235,7 @@ impl<const D: usize, Kn: Kernel> QuadraticFit<D, Kn> {
                         dv
                     }
                     // a wall particle on a's plane, at the velocity of a's fit
-                    _ if p.plane[b] == fit.plane => {
-                        let wall = &self.planes[fit.plane as usize];
-                        let d_b = -wall.distance(&p.pos[b]);
-                        wall.velocity + fit.curvature * (d_b * d_b) - fit.slope * d_b - v_a
-                    }
+                    _ if p.plane[b] == fit.plane => fit.velocity_behind(&self.planes[fit.plane as usize], &p.pos[b]) - v_a,
                     _ => return,
                 };
                 let grad = r_ab * (p.mass[b] / rho_b * dw / r);
@@ -312,9 +318,7 @@ impl<const D: usize> NoSlip<D> for QuadraticNoSlip<D> {
         if plane != fit.plane {
             return self.morris.relative_velocity(a, b, particles, pair) * w;
         }
-        let wall = &self.morris.planes[plane as usize];
-        let d_b = -wall.distance(&particles.pos[b]);
-        let u_b = wall.velocity + fit.curvature * (d_b * d_b) - fit.slope * d_b;
+        let u_b = fit.velocity_behind(&self.morris.planes[plane as usize], &particles.pos[b]);
         (particles.vel[a] - u_b) * w
     }
 
