@@ -126,32 +126,24 @@ fn a_stiff_equation_of_state_is_stepped_by_the_acoustic_limit_and_follows_the_se
     }
 }
 
-/// The mean streamwise velocity of the fluid particles in each row of height `dx`, from y = 0.
-fn row_profile(sim: &sph_core::AnySimulation, dx: f64, rows: usize) -> Vec<f64> {
-    let mut sum = vec![(0.0, 0usize); rows];
-    for p in fluid_2d(sim) {
-        let row = &mut sum[((p[1] / dx) as usize).min(rows - 1)];
-        *row = (row.0 + p[2], row.1 + 1);
-    }
-    sum.iter().map(|&(u, n)| u / n as f64).collect()
-}
-
 #[test]
 fn ten_viscous_times_leave_profile_energy_and_mass_steady() {
-    let c = case("stability/poiseuille_long.toml", &[]);
+    // a background grid of one cell per particle, for the rows' mean velocity
+    let c = case("stability/poiseuille_long.toml", &[("averaging.t_start", "0.0")]);
     let mut sim = sph_core::AnySimulation::new(&c, "test").unwrap();
     let t_visc = sim.reference().unwrap().flow.viscous_time();
     assert!(c.time.t_end >= 10.0 * t_visc);
     let fluid0 = fluid_2d(&sim).len();
     let mass0: f64 = sim.fields().mass.iter().sum();
-    let (dx, rows) = (c.particles.spacing, (c.domain.max[1] / c.particles.spacing).round() as usize);
     // kinetic energy and the row profile at 2, 4, …, 10 L²/ν
     let (mut energies, mut profiles) = (Vec::new(), Vec::new());
     for k in 1..=5 {
         sim.run(2.0 * k as f64 * t_visc, None, |_| true);
         assert!(sim.summary().diagnosis.is_none(), "{:?}", sim.summary().diagnosis);
         energies.push(kinetic_energy(&sim));
-        profiles.push(row_profile(&sim, dx, rows));
+        let rows = sim.averaged_profile(false).unwrap();
+        assert_eq!(rows.len(), (c.domain.max[1] / c.particles.spacing).round() as usize);
+        profiles.push(rows.iter().map(|r| r.u).collect::<Vec<_>>());
     }
     assert!(sim.finished());
     let first = energies[0];
@@ -161,7 +153,7 @@ fn ten_viscous_times_leave_profile_energy_and_mass_steady() {
     // the profile holds to 5e-6 of the peak speed (rms over the rows) from 2 L²/ν on
     let peak = profiles[0].iter().cloned().fold(0.0, f64::max);
     for p in &profiles {
-        let drift = (p.iter().zip(&profiles[0]).map(|(u, u0)| (u - u0).powi(2)).sum::<f64>() / rows as f64).sqrt();
+        let drift = (p.iter().zip(&profiles[0]).map(|(u, u0)| (u - u0).powi(2)).sum::<f64>() / p.len() as f64).sqrt();
         assert!(
             drift < 5e-6 * peak,
             "the profile drifts by {drift:e} of a peak {peak}: {profiles:?}"
