@@ -132,3 +132,26 @@ fn poiseuille_at_re_001_follows_the_series_at_l20() {
     assert!(errs[0].1 < 1.42e-6, "l2_rel {:.3e} at t = L²/ν", errs[0].1);
     assert!(errs[1].1 < 5e-9, "l2_rel {:.3e} at t = 2 L²/ν", errs[1].1);
 }
+
+#[test]
+fn poiseuille_at_re_50_holds_its_time_average_at_l20() {
+    // The case's Re = 50 at L/20, averaged over 85–100 s (the transient is down to 1e-7 of
+    // the peak at 85 s): the rows slide many spacings past each other and each instant's error
+    // is dominated by that lattice noise (l2_rel 1.9e-5); the time average at the rows'
+    // particles is 1.94e-6. Against the cell centres it would be 1.9e-5: the rows sit off them
+    // by up to 1.6e-4 spacings, alternately.
+    let o = [
+        ("particles.spacing", "0.05"),
+        ("time.t_end", "100.0"),
+        ("reference.times", "[100.0]"),
+        ("averaging.t_start", "85.0"),
+    ];
+    let sim = run(&case("poiseuille.toml", &o));
+    let s = sim.summary();
+    let mean = s
+        .time_average_error
+        .expect("a channel with a background grid reports its time average");
+    assert_eq!(mean.field, "u_time_average");
+    assert!(mean.l2_rel < 2.5e-6, "time-averaged l2_rel {:.3e}", mean.l2_rel);
+    assert!(s.errors[0].l2_rel < 3e-5, "l2_rel {:.3e} at t = 100 s", s.errors[0].l2_rel);
+}

@@ -235,9 +235,9 @@ class Simulation:
     def profiles(self) -> List[Dict[str, Any]]:
         """The profiles recorded at the reference times reached so far.
 
-        A list of dicts with the time (s) and arrays y (row centre, m), u_sph (the background
-        grid's row average of the x-velocity, m/s), u_exact (the series at y) and particles
-        (fluid particles in the row).
+        A list of dicts with the time (s) and arrays y (row centre, m), y_particles (the mean y
+        of the row's particles, m), u_sph (the background grid's row average of the x-velocity,
+        m/s), u_exact (the series at y_particles) and particles (fluid particles in the row).
         """
     def probes(self) -> Dict[str, Dict[str, FloatArray]]:
         """The probes' samples so far, keyed by probe name.
@@ -250,15 +250,16 @@ class Simulation:
         """The background grid's cells (cases with [averaging]; None otherwise).
 
         A dict of arrays, centre (M x dimension, m), count (fluid particles, per sample for a
-        time average), u (M x dimension, m/s), rho, p; the latest space averages, or with
+        time average), x (the particles' mean position, M x dimension, m), u (M x dimension,
+        m/s), rho, p; the latest space averages, or with
         time_average the averages over the steps from averaging.t_start on (None before then).
         Cells are in order, axis 0 fastest.
         """
     def averaged_profile(self, time_average: bool = False) -> Optional[Dict[str, FloatArray]]:
         """The background grid's profile along y (cases with [averaging]; None otherwise).
 
-        A dict of arrays y (row centre, m), u (mean x-velocity, m/s), rho, p and count (fluid
-        particles, per sample for a time average), each row the mean over its non-empty cells;
+        A dict of arrays y (row centre, m), y_particles (the particles' mean y, m), u (mean
+        x-velocity, m/s), rho, p and count (fluid particles, per sample for a time average), each row the mean over its non-empty cells;
         the latest space averages, or with time_average those averaged in time (None before
         averaging.t_start).
         """

@@ -9,6 +9,8 @@ use crate::particles::{Kind, Particles, Vector};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CellAverage {
     pub count: f64,
+    /// The mean position of the particles averaged (where they were, not the cell centre).
+    pub x: [f64; 3],
     pub u: [f64; 3],
     pub rho: f64,
     pub p: f64,
@@ -19,6 +21,10 @@ pub struct CellAverage {
 pub struct ProfilePoint {
     /// Cell centre along the profile's axis.
     pub coord: f64,
+    /// Mean of the particles' coordinate along the profile's axis: where the velocities
+    /// averaged were, the place to compare them with a solution (a lattice row sits off its
+    /// cell's centre).
+    pub mean: f64,
     /// Mean of the particles' velocity component along axis 0.
     pub u: f64,
     pub rho: f64,
@@ -123,6 +129,7 @@ impl<const D: usize> BackgroundGrid<D> {
                 let cell = &mut self.space[c];
                 cell.count += 1.0;
                 for k in 0..D.min(3) {
+                    cell.x[k] += particles.pos[i][k];
                     cell.u[k] += particles.vel[i][k];
                 }
                 cell.rho += particles.rho[i];
@@ -132,7 +139,7 @@ impl<const D: usize> BackgroundGrid<D> {
         for cell in &mut self.space {
             if cell.count > 0.0 {
                 let inv = 1.0 / cell.count;
-                cell.u.iter_mut().for_each(|u| *u *= inv);
+                cell.x.iter_mut().chain(&mut cell.u).for_each(|u| *u *= inv);
                 cell.rho *= inv;
                 cell.p *= inv;
             }
@@ -141,6 +148,7 @@ impl<const D: usize> BackgroundGrid<D> {
             for (sum, cell) in self.time_sum.iter_mut().zip(&self.space) {
                 sum.count += cell.count;
                 for k in 0..3 {
+                    sum.x[k] += cell.x[k];
                     sum.u[k] += cell.u[k];
                 }
                 sum.rho += cell.rho;
@@ -193,6 +201,7 @@ impl<const D: usize> BackgroundGrid<D> {
             .map(|(i, c)| {
                 let avg = CellAverage {
                     count: c.count * scale,
+                    x: c.x.map(|x| x * scale),
                     u: c.u.map(|u| u * scale),
                     rho: c.rho * scale,
                     p: c.p * scale,
@@ -212,7 +221,7 @@ impl<const D: usize> BackgroundGrid<D> {
             self.space_averages()
         };
         let n = self.dims[axis];
-        let mut rows = vec![(0.0, 0.0, 0.0, 0.0, 0usize); n];
+        let mut rows = vec![(0.0, 0.0, 0.0, 0.0, 0.0, 0usize); n];
         for (i, (_, c)) in cells.iter().enumerate() {
             if c.count > 0.0 {
                 let r = &mut rows[self.coords(i)[axis]];
@@ -220,16 +229,18 @@ impl<const D: usize> BackgroundGrid<D> {
                 r.1 += c.rho;
                 r.2 += c.p;
                 r.3 += c.count;
-                r.4 += 1;
+                r.4 += c.x[axis];
+                r.5 += 1;
             }
         }
         rows.iter()
             .enumerate()
-            .filter(|(_, r)| r.4 > 0)
+            .filter(|(_, r)| r.5 > 0)
             .map(|(j, r)| {
-                let m = r.4 as f64;
+                let m = r.5 as f64;
                 ProfilePoint {
                     coord: self.lo[axis] + (j as f64 + 0.5) * self.cell,
+                    mean: r.4 / m,
                     u: r.0 / m,
                     rho: r.1 / m,
                     p: r.2 / m,
@@ -287,11 +298,17 @@ mod tests {
         let prof = g.profile(1, 0, false);
         assert_eq!(prof.len(), 2);
         assert!((prof[0].coord - 0.25).abs() < 1e-15 && prof[0].u == 2.0);
+        // where the particles were: cell (0, 0) holds y = 0.1 and 0.4, cell (1, 1) y = 0.9
+        assert_eq!(cells[0].1.x[..2], [0.2, 0.25]);
+        assert!((prof[0].mean - 0.25).abs() < 1e-15 && (prof[1].mean - 0.9).abs() < 1e-15);
         p.vel[2][0] = 7.0;
         g.sample(&p, 1.0);
         g.sample(&p, 2.0);
         assert_eq!(g.samples(), 2);
         assert_eq!(g.time_averages()[3].1.u[0], 7.0);
         assert_eq!(g.profile(1, 0, true)[1].u, 7.0);
+        p.pos[2][1] = 0.7;
+        g.sample(&p, 3.0);
+        assert!((g.profile(1, 0, true)[1].mean - (0.9 + 0.9 + 0.7) / 3.0).abs() < 1e-15);
     }
 }

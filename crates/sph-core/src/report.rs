@@ -115,7 +115,10 @@ impl ErrorSums {
 /// One row of a reported profile: the background grid's row average beside the reference.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ProfileRow {
+    /// The row's centre.
     pub y: f64,
+    /// The mean y of the row's particles, where `u_exact` is taken.
+    pub y_particles: f64,
     pub u_sph: f64,
     pub u_exact: f64,
     pub particles: f64,
@@ -182,6 +185,11 @@ pub struct Summary {
     pub threads: usize,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub errors: Vec<ErrorRecord>,
+    /// A channel with a background grid: its time-averaged profile (from `averaging.t_start`)
+    /// against the series at the rows' mean particle positions and the time reached (field
+    /// "u_time_average"). The steady state's error with the lattice's fluctuations averaged out.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_average_error: Option<ErrorRecord>,
     /// Fluid particles that passed a wall (0 expected).
     pub particles_lost: usize,
     /// The first crossings (at most [`MAX_CROSSINGS`]): which particle, when and where.

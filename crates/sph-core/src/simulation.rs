@@ -651,8 +651,9 @@ impl<const D: usize> Simulation<D> {
                 .iter()
                 .map(|r| ProfileRow {
                     y: r.coord,
+                    y_particles: r.mean,
                     u_sph: r.u,
-                    u_exact: reference.flow.velocity(r.coord - reference.lower, self.time),
+                    u_exact: reference.flow.velocity(r.mean - reference.lower, self.time),
                     particles: r.count,
                 })
                 .collect();
@@ -1043,6 +1044,7 @@ impl<const D: usize> Simulation<D> {
             interactions_per_second: self.interactions as f64 / secs,
             threads: rayon::current_num_threads(),
             errors: self.errors.iter().cloned().chain(self.probe_errors()).collect(),
+            time_average_error: self.time_average_error(),
             particles_lost: self.particles_lost(),
             wall_crossings: self.crossings.clone(),
             reference_errors: self
@@ -1073,6 +1075,20 @@ impl<const D: usize> Simulation<D> {
             state_checksum: format!("{:016x}", self.state_checksum()),
             decomposition: None,
         }
+    }
+
+    /// The background grid's time-averaged profile against the channel series, each row's at
+    /// its particles' mean position (see [`Summary::time_average_error`]).
+    fn time_average_error(&self) -> Option<ErrorRecord> {
+        let (reference, grid) = (self.s.reference.as_ref()?, self.s.averaging.as_ref()?);
+        (grid.samples() > 0).then(|| {
+            let rows = grid.profile(reference.across, reference.axis, true);
+            let pairs = rows.iter().map(|r| {
+                let exact = reference.flow.velocity(r.mean - reference.lower, self.time);
+                ((r.u - exact).abs(), exact.abs())
+            });
+            ErrorSums::of(pairs).record(self.time, "u_time_average")
+        })
     }
 
     /// The probes' errors against the case's reference, if it compares them with one.

@@ -195,14 +195,16 @@ impl Simulation {
     }
 
     /// The profiles recorded at the reference times reached so far: a list of dicts with the
-    /// time (s) and arrays y (row centre, m), u_sph (the background grid's row average of the
-    /// x-velocity, m/s), u_exact (the series at y) and particles (fluid particles in the row).
+    /// time (s) and arrays y (row centre, m), y_particles (the mean y of the row's particles, m),
+    /// u_sph (the background grid's row average of the x-velocity, m/s), u_exact (the series at
+    /// y_particles) and particles (fluid particles in the row).
     fn profiles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let list = PyList::empty(py);
         for p in self.sim.profiles() {
             let d = PyDict::new(py);
             d.set_item("time", p.time)?;
             d.set_item("y", column(py, &p.rows, |r| r.y))?;
+            d.set_item("y_particles", column(py, &p.rows, |r| r.y_particles))?;
             d.set_item("u_sph", column(py, &p.rows, |r| r.u_sph))?;
             d.set_item("u_exact", column(py, &p.rows, |r| r.u_exact))?;
             d.set_item("particles", column(py, &p.rows, |r| r.particles))?;
@@ -228,8 +230,8 @@ impl Simulation {
     }
 
     /// The background grid's cells (cases with [averaging]; None otherwise): a dict of arrays,
-    /// centre (M x dimension, m), count (fluid particles, per sample for a time average), u
-    /// (M x dimension, m/s), rho, p; the latest space averages, or with time_average the
+    /// centre (M x dimension, m), count (fluid particles, per sample for a time average), x (the
+    /// particles' mean position, M x dimension, m), u (M x dimension, m/s), rho, p; the latest space averages, or with time_average the
     /// averages over the steps from averaging.t_start on (None before then). Cells are in order,
     /// axis 0 fastest.
     #[pyo3(signature = (time_average = false))]
@@ -244,6 +246,7 @@ impl Simulation {
             rows(py, cells.iter().flat_map(|(x, _)| x.iter().copied()).collect(), dim)?,
         )?;
         d.set_item("count", column(py, &cells, |(_, c)| c.count))?;
+        d.set_item("x", rows(py, cells.iter().flat_map(|(_, c)| c.x[..dim].to_vec()).collect(), dim)?)?;
         d.set_item("u", rows(py, cells.iter().flat_map(|(_, c)| c.u[..dim].to_vec()).collect(), dim)?)?;
         d.set_item("rho", column(py, &cells, |(_, c)| c.rho))?;
         d.set_item("p", column(py, &cells, |(_, c)| c.p))?;
@@ -251,9 +254,10 @@ impl Simulation {
     }
 
     /// The background grid's profile along y (cases with [averaging]; None otherwise): a dict of
-    /// arrays y (row centre, m), u (mean x-velocity, m/s), rho, p and count (fluid particles, per
-    /// sample for a time average), each row the mean over its non-empty cells; the latest space
-    /// averages, or with time_average those averaged in time (None before averaging.t_start).
+    /// arrays y (row centre, m), y_particles (the particles' mean y, m), u (mean x-velocity,
+    /// m/s), rho, p and count (fluid particles, per sample for a time average), each row the mean
+    /// over its non-empty cells; the latest space averages, or with time_average those averaged
+    /// in time (None before averaging.t_start).
     #[pyo3(signature = (time_average = false))]
     fn averaged_profile<'py>(&self, py: Python<'py>, time_average: bool) -> PyResult<Option<Bound<'py, PyDict>>> {
         let Some(points) = self.sim.averaged_profile(time_average) else {
@@ -261,6 +265,7 @@ impl Simulation {
         };
         let d = PyDict::new(py);
         d.set_item("y", column(py, &points, |r| r.coord))?;
+        d.set_item("y_particles", column(py, &points, |r| r.mean))?;
         d.set_item("u", column(py, &points, |r| r.u))?;
         d.set_item("rho", column(py, &points, |r| r.rho))?;
         d.set_item("p", column(py, &points, |r| r.p))?;

@@ -148,8 +148,10 @@ def test_background_grid(couette):
     assert np.count_nonzero(inside) == cells["count"][i]
     np.testing.assert_allclose(cells["u"][i], v[inside].mean(axis=0), rtol=1e-12)
     np.testing.assert_allclose(cells["rho"][i], sim.density[inside].mean(), rtol=1e-12)
+    np.testing.assert_allclose(cells["x"][i], x[inside].mean(axis=0), rtol=1e-12)
     profile = sim.averaged_profile()
-    assert set(profile) == {"y", "u", "rho", "p", "count"} and profile["count"].sum() == cells["count"].sum()
+    assert set(profile) == {"y", "y_particles", "u", "rho", "p", "count"}
+    assert profile["count"].sum() == cells["count"].sum()
     assert sim.averaged_profile(time_average=True)["count"].sum() == pytest.approx(cells["count"].sum())
 
 

@@ -115,10 +115,11 @@ def test_profiles_follow_the_series(channel, flow, dx):
     profiles = sim.profiles()
     assert [p["time"] for p in profiles] == TIMES
     for p in profiles:
-        exact = SERIES[flow](p["y"], p["time"])
+        exact = SERIES[flow](p["y_particles"], p["time"])
         np.testing.assert_allclose(p["u_exact"], exact, rtol=0, atol=1e-12)
-        # one particle row per cell row, all of the rows there
+        # one particle row per cell row, all of the rows there, each near its cell's centre
         np.testing.assert_array_equal(p["y"], (np.arange(round(WIDTH / dx)) + 0.5) * dx)
+        assert np.max(np.abs(p["y_particles"] - p["y"])) < 0.01 * dx
         assert np.max(np.abs(p["u_sph"] - exact)) <= FLOOR[dx] * U0, f"t = {p['time']} s"
 
 

@@ -29,16 +29,24 @@ pub fn write_all(dir: &Path, case: &Case, sim: &AnySimulation, summary: &Summary
     write(&dir.join("summary.json"), &json)?;
     write(&dir.join("case.toml"), &crate::checkpoint::case_text(case)?)?;
     for profile in sim.profiles() {
-        let mut csv = String::from("y,u_sph,u_exact,particles\n");
+        let mut csv = String::from("y,u_sph,u_exact,particles,y_particles\n");
         for r in &profile.rows {
-            let _ = writeln!(csv, "{:.9e},{:.9e},{:.9e},{}", r.y, r.u_sph, r.u_exact, r.particles);
+            let _ = writeln!(
+                csv,
+                "{:.9e},{:.9e},{:.9e},{},{:.9e}",
+                r.y, r.u_sph, r.u_exact, r.particles, r.y_particles
+            );
         }
         write(&dir.join(format!("profile_t{}.csv", profile.time)), &csv)?;
     }
     if let Some(rows) = sim.averaged_profile(true) {
-        let mut csv = String::from("y,u,rho,p,particles_per_sample\n");
+        let mut csv = String::from("y,u,rho,p,particles_per_sample,y_particles\n");
         for r in rows {
-            let _ = writeln!(csv, "{:.9e},{:.9e},{:.9e},{:.9e},{}", r.coord, r.u, r.rho, r.p, r.count);
+            let _ = writeln!(
+                csv,
+                "{:.9e},{:.9e},{:.9e},{:.9e},{},{:.9e}",
+                r.coord, r.u, r.rho, r.p, r.count, r.mean
+            );
         }
         write(&dir.join("profile_time_average.csv"), &csv)?;
     }
