@@ -251,17 +251,16 @@ class Simulation:
 
         A dict of arrays, centre (M x dimension, m), count (fluid particles, per sample for a
         time average), x (the particles' mean position, M x dimension, m), u (M x dimension,
-        m/s), rho, p; the latest space averages, or with
-        time_average the averages over the steps from averaging.t_start on (None before then).
-        Cells are in order, axis 0 fastest.
+        m/s), rho, p; the latest space averages, or with time_average the averages over the
+        steps from averaging.t_start on (None before then). Cells are in order, axis 0 fastest.
         """
     def averaged_profile(self, time_average: bool = False) -> Optional[Dict[str, FloatArray]]:
         """The background grid's profile along y (cases with [averaging]; None otherwise).
 
         A dict of arrays y (row centre, m), y_particles (the particles' mean y, m), u (mean
-        x-velocity, m/s), rho, p and count (fluid particles, per sample for a time average), each row the mean over its non-empty cells;
-        the latest space averages, or with time_average those averaged in time (None before
-        averaging.t_start).
+        x-velocity, m/s), rho, p and count (fluid particles, per sample for a time average),
+        each row the mean over its non-empty cells; the latest space averages, or with
+        time_average those averaged in time (None before averaging.t_start).
         """
     def record(self, out_dir: Union[str, "os.PathLike[str]"]) -> None:
         """Starts the snapshot series out_dir/snapshots.h5 of a case with [output].

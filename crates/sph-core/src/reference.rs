@@ -27,7 +27,12 @@ pub struct ChannelReference {
 impl ChannelReference {
     /// u_exact at position `x` and time `t`.
     pub fn velocity<const D: usize>(&self, x: &Vector<D>, t: f64) -> f64 {
-        self.flow.velocity(x[self.across] - self.lower, t)
+        self.across_at(x[self.across], t)
+    }
+
+    /// u_exact at coordinate `c` across the channel and time `t`.
+    pub fn across_at(&self, c: f64, t: f64) -> f64 {
+        self.flow.velocity(c - self.lower, t)
     }
 }
 

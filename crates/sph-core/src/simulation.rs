@@ -653,7 +653,7 @@ impl<const D: usize> Simulation<D> {
                     y: r.coord,
                     y_particles: r.mean,
                     u_sph: r.u,
-                    u_exact: reference.flow.velocity(r.mean - reference.lower, self.time),
+                    u_exact: reference.across_at(r.mean, self.time),
                     particles: r.count,
                 })
                 .collect();
@@ -1084,7 +1084,7 @@ impl<const D: usize> Simulation<D> {
         (grid.samples() > 0).then(|| {
             let rows = grid.profile(reference.across, reference.axis, true);
             let pairs = rows.iter().map(|r| {
-                let exact = reference.flow.velocity(r.mean - reference.lower, self.time);
+                let exact = reference.across_at(r.mean, self.time);
                 ((r.u - exact).abs(), exact.abs())
             });
             ErrorSums::of(pairs).record(self.time, "u_time_average")
