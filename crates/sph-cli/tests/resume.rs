@@ -211,6 +211,11 @@ fn a_run_killed_at_any_moment_resumes_to_the_uninterrupted_run() {
         }
         let mut child = c.spawn().unwrap();
         std::thread::sleep(std::time::Duration::from_secs_f64(delay));
+        // a run killed before its first checkpoint leaves nothing to resume from (its start
+        // may take longer than the delay on a loaded machine): wait for one
+        while !checkpoint.exists() && child.try_wait().unwrap().is_none() {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
         kills += usize::from(child.try_wait().unwrap().is_none());
         child.kill().unwrap();
         child.wait().unwrap();
