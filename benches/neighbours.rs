@@ -7,7 +7,7 @@ mod common;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use sph_core::domain::Domain;
 use sph_core::grid::Grid;
-use sph_core::kernel::{Kernel, Quartic};
+use sph_core::kernel::{Kernel, Smoothing};
 use sph_core::neighbours::NeighbourList;
 use sph_core::particles::Vector;
 use sph_core::scene;
@@ -19,7 +19,7 @@ fn setup(n: usize) -> (Vec<Vector<2>>, Grid<2>, NeighbourList<2>) {
     let sim = scene::build::<2>(&case, "bench").unwrap();
     let pos = sim.particles().pos.clone();
     let dx = case.particles.spacing;
-    let radius = Quartic::<2>::new(case.particles.smoothing_ratio * dx).radius();
+    let radius = Smoothing::<2>::new(case.particles.smoothing_ratio * dx).radius();
     // the channel's box: the fluid lattice's cell centres sit half a spacing inside it
     let fluid = &pos[..sim.counts().fluid];
     let (x_max, y_max) = fluid.iter().fold((0.0f64, 0.0f64), |(x, y), p| (x.max(p[0]), y.max(p[1])));

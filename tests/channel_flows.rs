@@ -4,6 +4,7 @@
 mod common;
 
 use common::{case, run};
+use sph_core::kernel::Shape;
 
 /// Errors (l2_rel) at the case's reference times, with those times in units of L²/ν.
 fn errors(file: &str, overrides: &[(&str, &str)]) -> Vec<(f64, f64)> {
@@ -133,25 +134,43 @@ fn poiseuille_at_re_001_follows_the_series_at_l20() {
     assert!(errs[1].1 < 5e-9, "l2_rel {:.3e} at t = 2 L²/ν", errs[1].1);
 }
 
-#[test]
-fn poiseuille_at_re_50_holds_its_time_average_at_l20() {
-    // The case's Re = 50 at L/20, averaged over 85–100 s (the transient is down to 1e-7 of
-    // the peak at 85 s): the rows slide many spacings past each other and each instant's error
-    // is dominated by that lattice noise (l2_rel 1.9e-5); the time average at the rows'
-    // particles is 1.94e-6. Against the cell centres it would be 1.9e-5: the rows sit off them
-    // by up to 1.6e-4 spacings, alternately.
-    let o = [
+/// The case's Re = 50 at L/20 with `extra`, averaged over 85–100 s (the transient is down to
+/// 1e-7 of the peak at 85 s): (time-averaged l2_rel at the rows, l2_rel at 100 s, kernel).
+fn re_50_at_l20(extra: &[(&str, &str)]) -> (f64, f64, Shape) {
+    let mut o = vec![
         ("particles.spacing", "0.05"),
         ("time.t_end", "100.0"),
         ("reference.times", "[100.0]"),
         ("averaging.t_start", "85.0"),
     ];
-    let sim = run(&case("poiseuille.toml", &o));
-    let s = sim.summary();
+    o.extend_from_slice(extra);
+    let s = run(&case("poiseuille.toml", &o)).summary();
     let mean = s
         .time_average_error
         .expect("a channel with a background grid reports its time average");
     assert_eq!(mean.field, "u_time_average");
-    assert!(mean.l2_rel < 2.5e-6, "time-averaged l2_rel {:.3e}", mean.l2_rel);
-    assert!(s.errors[0].l2_rel < 3e-5, "l2_rel {:.3e} at t = 100 s", s.errors[0].l2_rel);
+    (mean.l2_rel, s.errors[0].l2_rel, s.kernel)
+}
+
+#[test]
+fn poiseuille_at_re_50_holds_its_time_average_at_l20() {
+    // The rows slide many spacings past each other and each instant's error is dominated by
+    // that lattice noise (l2_rel 1.9e-5); the time average at the rows' particles is 1.94e-6.
+    // Against the cell centres it would be 1.9e-5: the rows sit off them by up to 1.6e-4
+    // spacings, alternately.
+    let (mean, instant, kernel) = re_50_at_l20(&[]);
+    assert_eq!(kernel, Shape::Quartic);
+    assert!(mean < 2.5e-6, "time-averaged l2_rel {mean:.3e}");
+    assert!(instant < 3e-5, "l2_rel {instant:.3e} at t = 100 s");
+}
+
+#[test]
+fn wendland_kernel_holds_the_re_50_channel_ten_times_closer() {
+    // Wendland's C4 kernel on the support 2.5h = 3.75Δx: its sums vary less with the sliding
+    // rows' phase, and the time average is 1.78e-7 (the quartic's 1.94e-6), an instant
+    // 3.78e-6 (1.9e-5)
+    let (mean, instant, kernel) = re_50_at_l20(&[("particles.kernel", "\"wendland_c4\""), ("particles.smoothing_ratio", "1.5")]);
+    assert_eq!(kernel, Shape::WendlandC4);
+    assert!(mean < 3e-7, "time-averaged l2_rel {mean:.3e}");
+    assert!(instant < 6e-6, "l2_rel {instant:.3e} at t = 100 s");
 }

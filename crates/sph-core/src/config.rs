@@ -214,6 +214,10 @@ pub struct ParticleSpacing {
     /// Smoothing length over spacing, h/Δx (default 1.2: support 2.5h = 3Δx).
     #[serde(default = "default_smoothing_ratio")]
     pub smoothing_ratio: f64,
+    /// The kernel's function: `"quartic"` (eq. 5, the default) or `"wendland_c4"`, both of
+    /// support 2.5h ([`crate::kernel`]).
+    #[serde(default)]
+    pub kernel: crate::kernel::Shape,
 }
 
 fn default_smoothing_ratio() -> f64 {

@@ -178,6 +178,8 @@ pub struct Summary {
     pub walls: crate::config::WallModel,
     pub spacing: f64,
     pub smoothing_length: f64,
+    /// The kernel's function (`particles.kernel`).
+    pub kernel: crate::kernel::Shape,
     pub sound_speed: f64,
     pub dt: StepStats,
     pub particle_steps_per_second: f64,

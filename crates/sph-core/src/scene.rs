@@ -23,7 +23,7 @@ use crate::domain::Domain;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::integrate::{Limits, Tableau};
-use crate::kernel::{Kernel, Quartic};
+use crate::kernel::{Kernel, Smoothing};
 use crate::monitors::{EnergyBudget, Monitors};
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, NO_PLANE, Particles, Vector};
@@ -234,7 +234,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     case.validate()?;
     let dx = case.particles.spacing;
     let h = case.particles.smoothing_ratio * dx;
-    let kernel = Quartic::<D>::new(h);
+    let kernel = Smoothing::<D>::with_shape(case.particles.kernel, h);
     let radius = kernel.radius();
     let rho0 = case.fluid.density;
     let c0 = case.fluid.sound_speed.unwrap_or_else(|| 10.0 * case.fluid.max_speed.unwrap_or(0.0));
@@ -437,6 +437,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         extrapolated,
         quadratic_fit,
         h,
+        kernel: case.particles.kernel,
         spacing: dx,
         nu,
         rates,
@@ -543,9 +544,9 @@ struct WallPasses<const D: usize> {
     wall_suction: bool,
     /// Whether the density diffusion floors wall densities at ρ₀.
     diffusion_floor: bool,
-    extrapolated: Option<ExtrapolatedPressure<D, Quartic<D>>>,
+    extrapolated: Option<ExtrapolatedPressure<D, Smoothing<D>>>,
     backstop: Option<Backstop<D>>,
-    quadratic_fit: Option<QuadraticFit<D, Quartic<D>>>,
+    quadratic_fit: Option<QuadraticFit<D, Smoothing<D>>>,
     margin: f64,
 }
 
@@ -555,7 +556,7 @@ fn wall_passes<const D: usize>(
     case: &Case,
     boundaries: &[Boundary<D>],
     planes: &[Plane<D>],
-    kernel: Quartic<D>,
+    kernel: Smoothing<D>,
     c0: f64,
     domain: Domain<D>,
     passes: &mut Vec<String>,

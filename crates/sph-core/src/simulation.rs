@@ -21,7 +21,7 @@ use crate::decomposition;
 use crate::domain::Domain;
 use crate::grid::Grid;
 use crate::integrate::{Limit, Limits, Tableau, adams_bashforth};
-use crate::kernel::Quartic;
+use crate::kernel::Smoothing;
 use crate::monitors::{Measures, Monitor, Monitors, Peaks, hint};
 use crate::neighbours::{NeighbourList, Neighbours};
 use crate::particles::{Kind, Particles, Vector, permute};
@@ -67,10 +67,12 @@ pub struct Parts<const D: usize> {
     /// Whether wall particles may take negative pressure (and so pull fluid onto the wall).
     pub wall_suction: bool,
     /// Wall pressure from the fluid (Adami et al. 2012) instead of from continuity.
-    pub extrapolated: Option<ExtrapolatedPressure<D, Quartic<D>>>,
+    pub extrapolated: Option<ExtrapolatedPressure<D, Smoothing<D>>>,
     /// The fluid's quadratic wall fits and lattice moments for the viscous term.
-    pub quadratic_fit: Option<QuadraticFit<D, Quartic<D>>>,
+    pub quadratic_fit: Option<QuadraticFit<D, Smoothing<D>>>,
     pub h: f64,
+    /// The kernel's function.
+    pub kernel: crate::kernel::Shape,
     pub spacing: f64,
     pub nu: f64,
     pub rates: Box<dyn Rates<D>>,
@@ -1029,6 +1031,7 @@ impl<const D: usize> Simulation<D> {
             walls: self.s.walls,
             spacing: self.s.spacing,
             smoothing_length: self.s.h,
+            kernel: self.s.kernel,
             sound_speed: self.s.eos.c0,
             dt: StepStats {
                 rule: match self.s.time_step {

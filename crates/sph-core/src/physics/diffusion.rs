@@ -91,7 +91,7 @@ impl<const D: usize> DensityDiffusion<D> for MolteniColagrossi<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kernel::{Kernel, Quartic};
+    use crate::kernel::{Kernel, Smoothing};
     use crate::physics::{Side, eta2};
 
     #[test]
@@ -99,7 +99,7 @@ mod tests {
         // ρ = ρ₀ + y² on a lattice: ∇²ρ = 2
         let dx = 0.05;
         let h = 1.2 * dx;
-        let k = Quartic::<2>::new(h);
+        let k = Smoothing::<2>::new(h);
         let (delta, c0) = (0.1, 20.0);
         let term = MolteniColagrossi::<2>::new(delta, h, c0, 1000.0, Vector::zeros(), 0.0);
         let rho = |y: f64| 1000.0 + y * y;

@@ -334,14 +334,14 @@ mod tests {
     use super::*;
     use crate::domain::Domain;
     use crate::grid::Grid;
-    use crate::kernel::Quartic;
+    use crate::kernel::Smoothing;
     use crate::physics::eta2;
     use crate::physics::viscosity::{MorrisViscosity, Viscosity};
 
     /// Fluid on a lattice of spacing 0.1 above a floor at y = 0 moving at u = 2 (row j shifted
     /// by `shift(j)` spacings), three wall layers below it, velocity `u(y)` along x.
-    fn scene(shift: impl Fn(f64) -> f64, u: impl Fn(f64) -> f64) -> (Particles<2>, usize, QuadraticFit<2, Quartic<2>>, Grid<2>) {
-        let (dx, kernel) = (0.1, Quartic::<2>::new(0.12));
+    fn scene(shift: impl Fn(f64) -> f64, u: impl Fn(f64) -> f64) -> (Particles<2>, usize, QuadraticFit<2, Smoothing<2>>, Grid<2>) {
+        let (dx, kernel) = (0.1, Smoothing::<2>::new(0.12));
         let floor = Plane {
             point: Vector::<2>::zeros(),
             normal: Vector::<2>::new(0.0, 1.0),

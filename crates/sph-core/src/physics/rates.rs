@@ -497,7 +497,7 @@ mod tests {
     use crate::domain::Domain;
     use crate::grid::Grid;
     use crate::grid::tests::uniform;
-    use crate::kernel::Quartic;
+    use crate::kernel::Smoothing;
     use crate::particles::{Kind, NO_PLANE};
     use crate::physics::diffusion::MolteniColagrossi;
     use crate::physics::viscosity::{Artificial, MorrisViscosity};
@@ -546,12 +546,12 @@ mod tests {
         (p, n_fluid, domain)
     }
 
-    type Dam<const D: usize> = PairRates<Quartic<D>, (MorrisViscosity, Artificial), MolteniColagrossi<D>, WallVelocity>;
+    type Dam<const D: usize> = PairRates<Smoothing<D>, (MorrisViscosity, Artificial), MolteniColagrossi<D>, WallVelocity>;
 
     fn rates<const D: usize>() -> Dam<D> {
         let h = 1.2 * DX;
         PairRates {
-            kernel: Quartic::new(h),
+            kernel: Smoothing::new(h),
             viscosity: (MorrisViscosity::new(1e-3), Artificial::new(0.05, 20.0, h)),
             diffusion: MolteniColagrossi::new(
                 0.1,

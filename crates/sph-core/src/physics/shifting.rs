@@ -24,7 +24,7 @@
 
 use rayon::prelude::*;
 
-use crate::kernel::{Kernel, Quartic};
+use crate::kernel::{Kernel, Smoothing};
 use crate::neighbours::Neighbours;
 use crate::particles::{Particles, Vector};
 
@@ -38,7 +38,7 @@ const MAX_SHIFT: f64 = 0.1;
 /// The shifting pass of a scene.
 #[derive(Clone, Debug)]
 pub struct Shifting<const D: usize> {
-    kernel: Quartic<D>,
+    kernel: Smoothing<D>,
     /// A h U₀, so that the diffusion coefficient is `rate` × Δt.
     rate: f64,
     /// 1 / W(Δx).
@@ -50,7 +50,7 @@ pub struct Shifting<const D: usize> {
 
 impl<const D: usize> Shifting<D> {
     /// Shifting of coefficient `a` for the kernel, spacing `dx` and reference speed `u0`.
-    pub fn new(a: f64, kernel: Quartic<D>, dx: f64, u0: f64) -> Self {
+    pub fn new(a: f64, kernel: Smoothing<D>, dx: f64, u0: f64) -> Self {
         Self {
             rate: a * kernel.h() * u0,
             inv_w_dx: 1.0 / kernel.w(dx),
@@ -154,7 +154,7 @@ mod tests {
     #[test]
     fn a_uniform_lattice_stays_put() {
         let (p, domain) = lattice(12);
-        let s = Shifting::new(4.0, Quartic::<2>::new(1.2 * DX), DX, 1.0);
+        let s = Shifting::new(4.0, Smoothing::<2>::new(1.2 * DX), DX, 1.0);
         for d in shifts_of(&s, &p, domain, 0.01) {
             assert!(d.norm() < 1e-14 * DX, "{d}");
         }
@@ -167,7 +167,7 @@ mod tests {
         // its site the others give −V ∇W(ε): without the R term the shift is
         // δr = A h U₀ Δt V F(|ε|) ε, F = (1/r) dW/dr < 0, back towards the site
         let (mut p, domain) = lattice(12);
-        let kernel = Quartic::<2>::new(1.2 * DX);
+        let kernel = Smoothing::<2>::new(1.2 * DX);
         let (a, u0, dt) = (4.0, 1.0, 0.002);
         let plain = Shifting {
             anti_clumping: 0.0,
@@ -195,7 +195,7 @@ mod tests {
             let phase = i as f64 * 0.7548776662;
             *x += Vector::<2>::new((phase.fract() - 0.5) * 0.3 * DX, ((phase * 1.7).fract() - 0.5) * 0.3 * DX);
         }
-        let s = Shifting::new(4.0, Quartic::<2>::new(1.2 * DX), DX, 1.0);
+        let s = Shifting::new(4.0, Smoothing::<2>::new(1.2 * DX), DX, 1.0);
         // the distance of each particle to its nearest neighbour: its spread falls
         let spread = |p: &Particles<2>| {
             let nearest: Vec<f64> = (0..p.len())
@@ -241,7 +241,7 @@ mod tests {
         };
         let k = 3 * 12 + 11; // a particle of the top row
         p.pos[k] += Vector::<2>::new(0.02 * DX, 0.0);
-        let s = Shifting::new(4.0, Quartic::<2>::new(1.2 * DX), DX, 1.0);
+        let s = Shifting::new(4.0, Smoothing::<2>::new(1.2 * DX), DX, 1.0);
         let d = shifts_of(&s, &p, domain, 0.01);
         // the surface row and the one beneath it are not pushed out of the block, nor the
         // bottom rows below it; the displaced particle still moves back along the surface

@@ -157,11 +157,11 @@ impl<const D: usize, A: Viscosity<D>, B: Viscosity<D>> Viscosity<D> for (A, B) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kernel::Quartic;
+    use crate::kernel::Smoothing;
     use crate::physics::Side;
 
     /// The term's ratio to ν∇²u_x at a lattice particle for u_x = y² (so ∇²u_x = 2).
-    fn laplacian_ratio<const D: usize>(term: &impl Viscosity<D>, k: &Quartic<D>, dx: f64, nu: f64) -> f64 {
+    fn laplacian_ratio<const D: usize>(term: &impl Viscosity<D>, k: &Smoothing<D>, dx: f64, nu: f64) -> f64 {
         let rho = 1000.0;
         let m = rho * dx.powi(D as i32);
         let n = (k.radius() / dx).ceil() as i64 + 1;
@@ -197,7 +197,7 @@ mod tests {
         let nu = 0.3;
         for ratio in [1.0, 1.2, 1.5] {
             let h = ratio * dx;
-            let k = Quartic::<D>::new(h);
+            let k = Smoothing::<D>::new(h);
             let lattice = laplacian_ratio(&Laminar::lattice::<D>(&k, nu, h, dx), &k, dx, nu);
             assert!((lattice - 1.0).abs() < 1e-9, "{D}D h/dx {ratio}: {lattice}");
             let morris = laplacian_ratio(&MorrisViscosity::new(nu), &k, dx, nu);
@@ -205,7 +205,7 @@ mod tests {
         }
         // the continuum coefficient falls short on a coarse lattice, and converges as h/Δx grows
         let at = |ratio: f64| {
-            let k = Quartic::<D>::new(ratio * dx);
+            let k = Smoothing::<D>::new(ratio * dx);
             laplacian_ratio(&Laminar::continuum(D, nu), &k, dx, nu)
         };
         assert!((at(1.2) - continuum_low).abs() < 0.005, "{D}D: {}", at(1.2));

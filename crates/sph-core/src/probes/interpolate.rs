@@ -8,7 +8,7 @@
 //!   the fluid and against a wall, near 1/2 on a free surface, 0 in the air.
 
 use crate::grid::Grid;
-use crate::kernel::{Kernel, Quartic};
+use crate::kernel::{Kernel, Smoothing};
 use crate::particles::{Kind, Particles, Vector};
 
 /// The fluid's pressure, density and velocity at a point.
@@ -31,7 +31,7 @@ impl<const D: usize> Reading<D> {
 }
 
 /// The Shepard-normalised fluid fields at `x`; `grid` must hold the particles' cells.
-pub fn fluid_at<const D: usize>(kernel: &Quartic<D>, particles: &Particles<D>, grid: &Grid<D>, x: &Vector<D>) -> Reading<D> {
+pub fn fluid_at<const D: usize>(kernel: &Smoothing<D>, particles: &Particles<D>, grid: &Grid<D>, x: &Vector<D>) -> Reading<D> {
     let (mut sum, mut p, mut rho, mut u) = (0.0, 0.0, 0.0, Vector::<D>::zeros());
     grid.for_each_neighbour(x, &particles.pos, |j, _, r2| {
         if particles.kind[j] == Kind::Fluid {
@@ -54,7 +54,7 @@ pub fn fluid_at<const D: usize>(kernel: &Quartic<D>, particles: &Particles<D>, g
 }
 
 /// The fluid fraction φ at `x`, walls counted as filled.
-pub fn fraction_at<const D: usize>(kernel: &Quartic<D>, particles: &Particles<D>, grid: &Grid<D>, x: &Vector<D>) -> f64 {
+pub fn fraction_at<const D: usize>(kernel: &Smoothing<D>, particles: &Particles<D>, grid: &Grid<D>, x: &Vector<D>) -> f64 {
     let mut sum = 0.0;
     grid.for_each_neighbour(x, &particles.pos, |j, _, r2| {
         sum += particles.mass[j] / particles.rho[j] * kernel.w(r2.sqrt());
@@ -88,9 +88,9 @@ mod tests {
 
     /// A lattice of fluid at rest filling y < 0.5 of the unit square, spacing 0.02, with p = y
     /// and u = (1, 2); walls (p = 0) fill y < 0.
-    fn layer() -> (Quartic<2>, Particles<2>, Grid<2>) {
+    fn layer() -> (Smoothing<2>, Particles<2>, Grid<2>) {
         let dx = 0.02;
-        let kernel = Quartic::<2>::new(1.2 * dx);
+        let kernel = Smoothing::<2>::new(1.2 * dx);
         let mut particles = Particles::<2>::default();
         for i in 0..50 {
             for j in -3..25 {

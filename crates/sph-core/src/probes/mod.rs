@@ -22,7 +22,7 @@ use crate::column::Column;
 use crate::config::{Case, ProbeField, ProbeKind, ProbeTable, axis_index};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
-use crate::kernel::Quartic;
+use crate::kernel::Smoothing;
 use crate::particles::{Particles, Vector};
 use crate::scene::boundaries::Boundary;
 use crate::scene::shapes::Shape;
@@ -140,7 +140,7 @@ impl<const D: usize> Probe<D> {
     }
 
     /// Samples now; `grid` must hold the particles' cells.
-    fn sample(&mut self, kernel: &Quartic<D>, particles: &Particles<D>, grid: &Grid<D>, n_fluid: usize, t: f64) {
+    fn sample(&mut self, kernel: &Smoothing<D>, particles: &Particles<D>, grid: &Grid<D>, n_fluid: usize, t: f64) {
         let row: Vec<f64> = match &self.measure {
             Measure::Fields => {
                 let readings: Vec<_> = self
@@ -184,7 +184,7 @@ impl<const D: usize> Probe<D> {
 pub struct Probes<const D: usize> {
     pub list: Vec<Probe<D>>,
     pub reference: Option<ProbeReference>,
-    kernel: Quartic<D>,
+    kernel: Smoothing<D>,
 }
 
 impl<const D: usize> Probes<D> {
@@ -222,7 +222,12 @@ impl<const D: usize> Probes<D> {
 
 /// The probes of `case`. A point inside a wall's material is refused; `boundaries` are the
 /// scene's, `gravity` its gravity.
-pub fn build<const D: usize>(case: &Case, kernel: Quartic<D>, boundaries: &[Boundary<D>], gravity: Option<Vector<D>>) -> Result<Probes<D>> {
+pub fn build<const D: usize>(
+    case: &Case,
+    kernel: Smoothing<D>,
+    boundaries: &[Boundary<D>],
+    gravity: Option<Vector<D>>,
+) -> Result<Probes<D>> {
     let dx = case.particles.spacing;
     let vector = |v: &Option<Vec<f64>>| Vector::<D>::from_iterator(v.as_deref().unwrap_or(&[]).iter().copied());
     let mut list = Vec::new();

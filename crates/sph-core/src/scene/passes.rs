@@ -2,7 +2,7 @@
 //! laminar viscosity, artificial viscosity, density diffusion and no-slip model is its own
 //! instance of [`PairRates`], so a term left out is compiled out.
 
-use crate::kernel::Quartic;
+use crate::kernel::Smoothing;
 use crate::physics::diffusion::{DensityDiffusion, MolteniColagrossi, NoDiffusion};
 use crate::physics::eta2;
 use crate::physics::quadratic_wall::QuadraticNoSlip;
@@ -20,7 +20,7 @@ pub enum NoSlipKind<const D: usize> {
 }
 
 fn with_no_slip<const D: usize, V: Viscosity<D> + 'static, F: DensityDiffusion<D> + 'static>(
-    kernel: Quartic<D>,
+    kernel: Smoothing<D>,
     viscosity: V,
     diffusion: F,
     no_slip: NoSlipKind<D>,
@@ -66,7 +66,7 @@ fn with_no_slip<const D: usize, V: Viscosity<D> + 'static, F: DensityDiffusion<D
 }
 
 fn with_artificial<const D: usize, V: Viscosity<D> + 'static>(
-    kernel: Quartic<D>,
+    kernel: Smoothing<D>,
     laminar: V,
     artificial: Option<Artificial>,
     diffusion: Option<MolteniColagrossi<D>>,
@@ -79,7 +79,7 @@ fn with_artificial<const D: usize, V: Viscosity<D> + 'static>(
 }
 
 fn with_diffusion<const D: usize, V: Viscosity<D> + 'static>(
-    kernel: Quartic<D>,
+    kernel: Smoothing<D>,
     viscosity: V,
     diffusion: Option<MolteniColagrossi<D>>,
     no_slip: NoSlipKind<D>,
@@ -99,7 +99,7 @@ pub enum LaminarTerm {
 
 /// The pair loop specialised for the terms present.
 pub fn pair_rates<const D: usize>(
-    kernel: Quartic<D>,
+    kernel: Smoothing<D>,
     laminar: LaminarTerm,
     artificial: Option<Artificial>,
     diffusion: Option<MolteniColagrossi<D>>,
