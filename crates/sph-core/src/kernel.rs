@@ -81,7 +81,7 @@ pub const fn wendland_beta(dimension: usize) -> f64 {
 }
 
 /// Support of the kernels in units of h.
-pub const QUARTIC_SUPPORT: f64 = 2.5;
+pub const SUPPORT: f64 = 2.5;
 
 impl<const D: usize> Smoothing<D> {
     /// The quartic spline with smoothing length `h`.
@@ -93,7 +93,7 @@ impl<const D: usize> Smoothing<D> {
     pub fn with_shape(shape: Shape, h: f64) -> Self {
         let (scale, alpha) = match shape {
             Shape::Quartic => (h, quartic_alpha(D)),
-            Shape::WendlandC4 => (QUARTIC_SUPPORT * h, wendland_beta(D)),
+            Shape::WendlandC4 => (SUPPORT * h, wendland_beta(D)),
         };
         Self {
             shape,
@@ -155,7 +155,7 @@ fn positive_part(x: f64) -> f64 {
 
 impl<const D: usize> Kernel for Smoothing<D> {
     fn radius(&self) -> f64 {
-        QUARTIC_SUPPORT * self.h
+        SUPPORT * self.h
     }
 
     #[inline]
@@ -182,12 +182,11 @@ impl<const D: usize> Kernel for Smoothing<D> {
     #[inline]
     fn grad_factor(&self, r: f64) -> f64 {
         let q = r * self.inv_scale;
-        let scale2 = self.norm * self.inv_scale * self.inv_scale;
         match self.shape {
             // f'(q) / q → f''(0) as q → 0; f''(0) = 12·2.5² − 60·1.5² + 120·0.5² = −30.
-            Shape::Quartic if q < 1e-12 => -30.0 * scale2,
+            Shape::Quartic if q < 1e-12 => -30.0 * self.norm * self.inv_scale * self.inv_scale,
             Shape::Quartic => self.norm * self.inv_scale * Self::shape_derivative(q) / r,
-            Shape::WendlandC4 => scale2 * Self::wendland_derivative_over_s(q),
+            Shape::WendlandC4 => self.norm * self.inv_scale * self.inv_scale * Self::wendland_derivative_over_s(q),
         }
     }
 }

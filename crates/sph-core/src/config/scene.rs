@@ -496,7 +496,7 @@ pub type Named<T> = BTreeMap<String, T>;
 impl super::Case {
     /// The kernel's support 2.5h.
     pub fn support(&self) -> f64 {
-        2.5 * self.particles.smoothing_ratio * self.particles.spacing
+        crate::kernel::SUPPORT * self.particles.smoothing_ratio * self.particles.spacing
     }
 
     /// Checks of the domain, blocks and boundaries and of how they fit together.

@@ -25,7 +25,7 @@ use std::time::Instant;
 use super::{EARLIER, Earlier, Simulation};
 use crate::checkpoint::Checkpoint;
 use crate::decomposition::{self, Bounds, Communicator, Serial};
-use crate::kernel::{Kernel, Smoothing};
+use crate::kernel::SUPPORT;
 use crate::monitors::{Monitor, Trip};
 use crate::particles::{Kind, Particles, Vector};
 use crate::report::Decomposition;
@@ -202,7 +202,7 @@ impl<const D: usize> Simulation<D> {
     /// Splits the run among the processes of `comm`: every process holds the whole scene
     /// (built from the case, or resumed from a checkpoint) and keeps its box's share.
     pub fn distribute(&mut self, comm: Box<dyn Communicator>) {
-        let radius = Smoothing::<D>::new(self.s.h).radius();
+        let radius = SUPPORT * self.s.h;
         let skin = SKIN * radius;
         let (rank, size) = (comm.rank(), comm.size());
         self.s.particles.truncate(self.n_real);
