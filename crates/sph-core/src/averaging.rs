@@ -1,5 +1,11 @@
 //! The background grid of section 2.6: per-cell space averages of the fluid particles'
 //! velocity, density and pressure at each step, and their time averages from a start time on.
+//!
+//! A cell's time average weighs every particle in every sample alike: Σ_s Σ_{i∈cell} f_i over
+//! Σ_s n_s, the sums over the samples s from the start time on and n_s the cell's particles in
+//! sample s. A cell that some samples find empty (a row of particles crossing the cells'
+//! edges, a free surface passing) is averaged over the particles it held, not pulled towards
+//! zero by the samples it did not.
 
 use serde::{Deserialize, Serialize};
 
@@ -14,6 +20,26 @@ pub struct CellAverage {
     pub u: [f64; 3],
     pub rho: f64,
     pub p: f64,
+}
+
+impl CellAverage {
+    /// Adds another's count and sums to this one's.
+    fn add(&mut self, other: &Self) {
+        self.count += other.count;
+        for k in 0..3 {
+            self.x[k] += other.x[k];
+            self.u[k] += other.u[k];
+        }
+        self.rho += other.rho;
+        self.p += other.p;
+    }
+
+    /// Multiplies the fields (not the count) by `f`.
+    fn scale(&mut self, f: f64) {
+        self.x.iter_mut().chain(&mut self.u).for_each(|v| *v *= f);
+        self.rho *= f;
+        self.p *= f;
+    }
 }
 
 /// One row of a profile along an axis: the average over all cells at one coordinate.
@@ -33,7 +59,8 @@ pub struct ProfilePoint {
     pub count: f64,
 }
 
-/// What a background grid has accumulated: its latest space averages and its time sums.
+/// What a background grid has accumulated: its latest space averages and its time sums
+/// (per cell, the particles counted and their fields summed over all samples).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GridState {
     pub space: Vec<CellAverage>,
@@ -136,25 +163,14 @@ impl<const D: usize> BackgroundGrid<D> {
                 cell.p += particles.p[i];
             }
         }
-        for cell in &mut self.space {
-            if cell.count > 0.0 {
-                let inv = 1.0 / cell.count;
-                cell.x.iter_mut().chain(&mut cell.u).for_each(|u| *u *= inv);
-                cell.rho *= inv;
-                cell.p *= inv;
-            }
-        }
         if t >= self.t_start {
             for (sum, cell) in self.time_sum.iter_mut().zip(&self.space) {
-                sum.count += cell.count;
-                for k in 0..3 {
-                    sum.x[k] += cell.x[k];
-                    sum.u[k] += cell.u[k];
-                }
-                sum.rho += cell.rho;
-                sum.p += cell.p;
+                sum.add(cell);
             }
             self.samples += 1;
+        }
+        for cell in &mut self.space {
+            cell.scale(1.0 / cell.count.max(1.0));
         }
     }
 
@@ -184,28 +200,27 @@ impl<const D: usize> BackgroundGrid<D> {
 
     /// The latest space averages, cell by cell (axis 0 fastest), with their centres.
     pub fn space_averages(&self) -> Vec<(Vector<D>, CellAverage)> {
-        self.cells(&self.space, 1.0)
+        self.space
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (self.centre(&self.coords(i)), *c))
+            .collect()
     }
 
-    /// The time averages, cell by cell (empty before the first sample).
+    /// The time averages, cell by cell, each over the particles it held in all samples, with
+    /// `count` the mean number per sample (empty before the first sample).
     pub fn time_averages(&self) -> Vec<(Vector<D>, CellAverage)> {
         if self.samples == 0 {
             return Vec::new();
         }
-        self.cells(&self.time_sum, 1.0 / self.samples as f64)
-    }
-
-    fn cells(&self, data: &[CellAverage], scale: f64) -> Vec<(Vector<D>, CellAverage)> {
-        data.iter()
+        let samples = self.samples as f64;
+        self.time_sum
+            .iter()
             .enumerate()
-            .map(|(i, c)| {
-                let avg = CellAverage {
-                    count: c.count * scale,
-                    x: c.x.map(|x| x * scale),
-                    u: c.u.map(|u| u * scale),
-                    rho: c.rho * scale,
-                    p: c.p * scale,
-                };
+            .map(|(i, sum)| {
+                let mut avg = *sum;
+                avg.scale(1.0 / sum.count.max(1.0));
+                avg.count = sum.count / samples;
                 (self.centre(&self.coords(i)), avg)
             })
             .collect()
@@ -310,5 +325,15 @@ mod tests {
         p.pos[2][1] = 0.7;
         g.sample(&p, 3.0);
         assert!((g.profile(1, 0, true)[1].mean - (0.9 + 0.9 + 0.7) / 3.0).abs() < 1e-15);
+        // a sample that finds cell (1, 1) empty, its particle gone to cell (1, 0), leaves the
+        // cell's time average as it was, over the particles it held
+        p.pos[2] = Vector::<2>::new(0.7, 0.3);
+        g.sample(&p, 4.0);
+        let cells = g.time_averages();
+        assert_eq!((cells[3].1.u[0], cells[3].1.count), (7.0, 0.75));
+        assert!((cells[3].1.x[1] - (0.9 + 0.9 + 0.7) / 3.0).abs() < 1e-15);
+        assert_eq!((cells[1].1.u[0], cells[1].1.x[1], cells[1].1.count), (7.0, 0.3, 0.25));
+        // two particles in one sample weigh twice: cell (0, 0) held (1, 0) and (3, 2) four times
+        assert_eq!(cells[0].1.u[..2], [2.0, 1.0]);
     }
 }

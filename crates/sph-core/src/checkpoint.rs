@@ -24,7 +24,7 @@ use crate::{AnySimulation, Case, Error, Result};
 /// The first bytes of a checkpoint file.
 const MAGIC: &[u8; 8] = b"sph-ckpt";
 /// The version of the checkpoint format this build writes and reads.
-pub const FORMAT: u32 = 4;
+pub const FORMAT: u32 = 5;
 
 /// The earlier steps' rates as a checkpoint holds them: (dt of that step, dρ/dt of fluid and
 /// wall, dv/dt of fluid flattened), the latest first.
