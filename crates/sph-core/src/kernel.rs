@@ -18,8 +18,10 @@
 //! W(r) = β_d / R^d · (1 − s)⁶ (1 + 6s + 35s²/3), s = r / R ≤ 1,
 //!
 //! with β₁ = 27/16, β₂ = 9/π and β₃ = 495/(32π) from ∫ W dV = 1. Its Fourier transform is
-//! positive, so it does not pair at larger h/Δx (Dehnen & Aly 2012), and where rows of particles
-//! slide past each other its sums vary less with their phase than the quartic's.
+//! positive, so a lattice at rest does not pair at larger h/Δx (Dehnen & Aly 2012), and where rows
+//! of particles slide past each other its sums vary less with their phase than the quartic's. A
+//! sheared lattice still gives way with it: in the Re = 50 channel at L/20 above h = 1.5Δx at
+//! c₀ = 10 U₀, and at h = 1.5Δx below c₀ = 7 U₀ (the quartic at h = 1.2Δx below 5 U₀).
 
 use std::f64::consts::PI;
 
