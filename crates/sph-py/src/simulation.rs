@@ -233,7 +233,8 @@ impl Simulation {
     /// centre (M x dimension, m), count (fluid particles, per sample for a time average), x (the
     /// particles' mean position, M x dimension, m), u (M x dimension, m/s), rho, p; the latest
     /// space averages, or with time_average the averages over the steps from averaging.t_start
-    /// on (None before then). Cells are in order, axis 0 fastest.
+    /// on (None before then), each over the particles the cell held in those steps. Cells are in
+    /// order, axis 0 fastest.
     #[pyo3(signature = (time_average = false))]
     fn averages<'py>(&self, py: Python<'py>, time_average: bool) -> PyResult<Option<Bound<'py, PyDict>>> {
         let Some(cells) = self.sim.averages(time_average) else {
