@@ -155,7 +155,7 @@ fn re_50_at_l20(extra: &[(&str, &str)]) -> (f64, f64, Shape) {
 #[test]
 fn poiseuille_at_re_50_holds_its_time_average_at_l20() {
     // The rows slide many spacings past each other and each instant's error is dominated by
-    // that lattice noise (l2_rel 1.9e-5); the time average at the rows' particles is 1.94e-6.
+    // that lattice noise (l2_rel 1.9e-5); the time average at the rows' particles is 1.93e-6.
     // Against the cell centres it would be 1.9e-5: the rows sit off them by up to 1.6e-4
     // spacings, alternately.
     let (mean, instant, kernel) = re_50_at_l20(&[]);
@@ -167,7 +167,7 @@ fn poiseuille_at_re_50_holds_its_time_average_at_l20() {
 #[test]
 fn wendland_kernel_holds_the_re_50_channel_ten_times_closer() {
     // Wendland's C4 kernel on the support 2.5h = 3.75Δx: its sums vary less with the sliding
-    // rows' phase, and the time average is 1.78e-7 (the quartic's 1.94e-6), an instant
+    // rows' phase, and the time average is 1.64e-7 (the quartic's 1.93e-6), an instant
     // 3.78e-6 (1.9e-5)
     let (mean, instant, kernel) = re_50_at_l20(&[("particles.kernel", "\"wendland_c4\""), ("particles.smoothing_ratio", "1.5")]);
     assert_eq!(kernel, Shape::WendlandC4);

@@ -62,36 +62,61 @@ impl ChannelFlow {
     /// u_x(y, t) from `terms` terms of the series (or as many as the accuracy needs).
     pub fn velocity_with_terms(&self, y: f64, t: f64, terms: Option<usize>) -> f64 {
         let tau = t / self.viscous_time();
-        let width = match *self {
-            Self::Couette { width, .. } | Self::Poiseuille { width, .. } => width,
-        };
         if tau <= 0.0 {
             // at rest, but for the moving plate itself
             return match *self {
-                Self::Couette { u0, .. } if y >= width => u0,
+                Self::Couette { u0, width, .. } if y >= width => u0,
                 _ => 0.0,
             };
         }
         let n_terms = terms.unwrap_or_else(|| terms_needed(tau));
-        let s = y / width;
-        let mut sum = 0.0;
+        let sum: f64 = (0..n_terms)
+            .map(|n| {
+                let (a, c) = self.mode(n, y);
+                c * (-a * tau).exp()
+            })
+            .sum();
+        self.steady(y) + sum
+    }
+
+    /// u_x(y, t) averaged over t0 ≤ t ≤ t1 (t0 taken as 0 where it is earlier; u_x(y, t1)
+    /// where t1 ≤ t0): each term's exp(−aτ), a = k²π², integrated exactly, its mean
+    /// e^{−aτ₀} (1 − e^{−aΔτ}) / (aΔτ). Summed until the terms left out are below 1e-15 of U₀
+    /// (at most 1 + (10¹⁵/(π²Δτ))^{1/3} terms: a term's mean is at most 2U₀/(kπ) / (k²π²Δτ)).
+    pub fn mean_velocity(&self, y: f64, t0: f64, t1: f64) -> f64 {
+        let (tau0, tau1) = (t0.max(0.0) / self.viscous_time(), t1 / self.viscous_time());
+        if tau1 <= tau0 {
+            return self.velocity(y, t1);
+        }
+        let span = tau1 - tau0;
+        let bound = (1e15 / (PI * PI * span)).cbrt().ceil() as usize + 1;
+        let n_terms = if tau0 > 0.0 { terms_needed(tau0).min(bound) } else { bound };
+        let sum: f64 = (0..n_terms)
+            .map(|n| {
+                let (a, c) = self.mode(n, y);
+                c * (-a * tau0).exp() * -(-a * span).exp_m1() / (a * span)
+            })
+            .sum();
+        self.steady(y) + sum
+    }
+
+    /// The n-th term of the series (from 0) at y: its decay rate a = k²π² in τ and its
+    /// amplitude there, so that the term is amplitude × exp(−aτ).
+    fn mode(&self, n: usize, y: f64) -> (f64, f64) {
         match *self {
-            Self::Couette { u0, .. } => {
-                for n in 1..=n_terms {
-                    let k = n as f64;
-                    let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
-                    sum += 2.0 * u0 / (k * PI) * sign * (k * PI * s).sin() * (-k * k * PI * PI * tau).exp();
-                }
+            Self::Couette { width, u0, .. } => {
+                let k = (n + 1) as f64;
+                let sign = if n.is_multiple_of(2) { -1.0 } else { 1.0 };
+                (k * k * PI * PI, 2.0 * u0 / (k * PI) * sign * (k * PI * (y / width)).sin())
             }
-            Self::Poiseuille { force, nu, .. } => {
-                for n in 0..n_terms {
-                    let k = (2 * n + 1) as f64;
-                    sum -=
-                        4.0 * force * width * width / (nu * PI.powi(3) * k.powi(3)) * (k * PI * s).sin() * (-k * k * PI * PI * tau).exp();
-                }
+            Self::Poiseuille { width, force, nu } => {
+                let k = (2 * n + 1) as f64;
+                (
+                    k * k * PI * PI,
+                    -4.0 * force * width * width / (nu * PI.powi(3) * k.powi(3)) * (k * PI * (y / width)).sin(),
+                )
             }
         }
-        self.steady(y) + sum
     }
 }
 
@@ -189,5 +214,42 @@ mod tests {
         // while too few terms are visibly wrong at early times
         let few = COUETTE.velocity_with_terms(5e-4, 1e-3, Some(3));
         assert!((few - COUETTE.velocity(5e-4, 1e-3)).abs() > 1e-4);
+    }
+
+    #[test]
+    fn the_mean_over_a_time_window_is_the_series_integrated_in_time() {
+        // against Simpson's rule on 20 000 intervals of the series itself
+        for flow in [COUETTE, POISEUILLE] {
+            let t_visc = flow.viscous_time();
+            for (t0, t1) in [(0.05, 0.4), (0.3, 0.31), (1.7, 2.0)] {
+                let (t0, t1) = (t0 * t_visc, t1 * t_visc);
+                for i in 1..10 {
+                    let y = i as f64 * 1e-4;
+                    let n = 20_000;
+                    let h = (t1 - t0) / n as f64;
+                    let simpson: f64 = (0..=n)
+                        .map(|j| {
+                            let w = if j == 0 || j == n {
+                                1.0
+                            } else if j % 2 == 1 {
+                                4.0
+                            } else {
+                                2.0
+                            };
+                            w * flow.velocity(y, t0 + j as f64 * h)
+                        })
+                        .sum::<f64>()
+                        * h
+                        / (3.0 * (t1 - t0));
+                    let mean = flow.mean_velocity(y, t0, t1);
+                    assert!((mean - simpson).abs() < 1e-13, "{flow:?} y = {y}: {mean} against {simpson}");
+                    // the flow is still speeding up: the mean lies below the end's velocity
+                    assert!(mean < flow.velocity(y, t1));
+                }
+            }
+            // a window of no length is the velocity at its end, and a late one the steady profile
+            assert_eq!(flow.mean_velocity(5e-4, t_visc, 0.5 * t_visc), flow.velocity(5e-4, 0.5 * t_visc));
+            assert!((flow.mean_velocity(5e-4, 40.0 * t_visc, 50.0 * t_visc) - flow.steady(5e-4)).abs() < 1e-15);
+        }
     }
 }

@@ -34,6 +34,11 @@ impl ChannelReference {
     pub fn across_at(&self, c: f64, t: f64) -> f64 {
         self.flow.velocity(c - self.lower, t)
     }
+
+    /// u_exact at coordinate `c` across the channel averaged over the times from `t0` to `t1`.
+    pub fn mean_across_at(&self, c: f64, t0: f64, t1: f64) -> f64 {
+        self.flow.mean_velocity(c - self.lower, t0, t1)
+    }
 }
 
 fn misfit(solution: Solution, why: impl Into<String>) -> Error {

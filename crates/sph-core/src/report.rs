@@ -187,9 +187,10 @@ pub struct Summary {
     pub threads: usize,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub errors: Vec<ErrorRecord>,
-    /// A channel with a background grid: its time-averaged profile (from `averaging.t_start`)
-    /// against the series at the rows' mean particle positions and the time reached (field
-    /// "u_time_average"). The steady state's error with the lattice's fluctuations averaged out.
+    /// A channel with a background grid: its time-averaged profile (from `averaging.t_start` to
+    /// the time reached, field "u_time_average") against the series at the rows' mean particle
+    /// positions averaged over the same times. The error with the lattice's fluctuations
+    /// averaged out, free of the transient the window still holds.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_average_error: Option<ErrorRecord>,
     /// Fluid particles that passed a wall (0 expected).

@@ -1080,14 +1080,15 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
-    /// The background grid's time-averaged profile against the channel series, each row's at
-    /// its particles' mean position (see [`Summary::time_average_error`]).
+    /// The background grid's time-averaged profile against the channel series averaged over the
+    /// same times, each row's at its particles' mean position (see
+    /// [`Summary::time_average_error`]).
     fn time_average_error(&self) -> Option<ErrorRecord> {
         let (reference, grid) = (self.s.reference.as_ref()?, self.s.averaging.as_ref()?);
         (grid.samples() > 0).then(|| {
             let rows = grid.profile(reference.across, reference.axis, true);
             let pairs = rows.iter().map(|r| {
-                let exact = reference.across_at(r.mean, self.time);
+                let exact = reference.mean_across_at(r.mean, grid.t_start, self.time);
                 ((r.u - exact).abs(), exact.abs())
             });
             ErrorSums::of(pairs).record(self.time, "u_time_average")
