@@ -70,13 +70,7 @@ impl ChannelFlow {
             };
         }
         let n_terms = terms.unwrap_or_else(|| terms_needed(tau));
-        let sum: f64 = (0..n_terms)
-            .map(|n| {
-                let (a, c) = self.mode(n, y);
-                c * (-a * tau).exp()
-            })
-            .sum();
-        self.steady(y) + sum
+        self.series(y, n_terms, |a| (-a * tau).exp())
     }
 
     /// u_x(y, t) averaged over t0 ≤ t ≤ t1 (t0 taken as 0 where it is earlier; u_x(y, t1)
@@ -91,10 +85,16 @@ impl ChannelFlow {
         let span = tau1 - tau0;
         let bound = (1e15 / (PI * PI * span)).cbrt().ceil() as usize + 1;
         let n_terms = if tau0 > 0.0 { terms_needed(tau0).min(bound) } else { bound };
+        self.series(y, n_terms, |a| (-a * tau0).exp() * -(-a * span).exp_m1() / (a * span))
+    }
+
+    /// The steady profile at y plus the first `n_terms` terms of the series, each term's
+    /// exp(−aτ) replaced by `decay(a)`.
+    fn series(&self, y: f64, n_terms: usize, decay: impl Fn(f64) -> f64) -> f64 {
         let sum: f64 = (0..n_terms)
             .map(|n| {
-                let (a, c) = self.mode(n, y);
-                c * (-a * tau0).exp() * -(-a * span).exp_m1() / (a * span)
+                let (a, amplitude) = self.mode(n, y);
+                amplitude * decay(a)
             })
             .sum();
         self.steady(y) + sum
