@@ -160,11 +160,22 @@ pub struct Simulation<const D: usize> {
     sub: Option<subdomain::Subdomain<D>>,
 }
 
-/// Updates the Verlet lists for `pos`, where the scene keeps them, else builds the grid.
-fn refresh<const D: usize>(lists: &mut Option<Box<NeighbourList<D>>>, grid: &mut Grid<D>, pos: &[Vector<D>]) {
+/// Updates the Verlet lists for `pos`, where the scene keeps them, else builds the grid; the
+/// pair loop's neighbours either way.
+fn refresh<'a, const D: usize>(
+    lists: &'a mut Option<Box<NeighbourList<D>>>,
+    grid: &'a mut Grid<D>,
+    pos: &[Vector<D>],
+) -> Neighbours<'a, D> {
     match lists {
-        Some(lists) => lists.update(pos),
-        None => grid.build(pos),
+        Some(lists) => {
+            lists.update(pos);
+            Neighbours::Lists(lists)
+        }
+        None => {
+            grid.build(pos);
+            Neighbours::Cells(grid)
+        }
     }
 }
 
@@ -882,12 +893,7 @@ impl<const D: usize> Simulation<D> {
         let Some(shifting) = &self.s.shifting else { return };
         let p = &mut self.s.particles;
         p.truncate(self.n_real);
-        refresh(&mut self.s.neighbours, &mut self.s.grid, &p.pos);
-        let neighbours = self
-            .s
-            .neighbours
-            .as_deref()
-            .map_or(Neighbours::Cells(&self.s.grid), Neighbours::Lists);
+        let neighbours = refresh(&mut self.s.neighbours, &mut self.s.grid, &p.pos);
         shifting.shifts(p, neighbours, dt, &mut self.normals, &mut self.shifts);
         let domain = &self.s.domain;
         p.pos[..self.s.n_fluid].par_iter_mut().zip(&self.shifts).cheap().for_each(|(x, d)| {
@@ -906,12 +912,7 @@ impl<const D: usize> Simulation<D> {
         if let Some(m) = &self.s.mirrors {
             m.rebuild(p, nr, &self.s.domain);
         }
-        refresh(&mut self.s.neighbours, &mut self.s.grid, &p.pos);
-        let neighbours = self
-            .s
-            .neighbours
-            .as_deref()
-            .map_or(Neighbours::Cells(&self.s.grid), Neighbours::Lists);
+        let neighbours = refresh(&mut self.s.neighbours, &mut self.s.grid, &p.pos);
         if let Some(e) = &self.s.extrapolated {
             e.apply(p, neighbours, nf, nr, &eos, floor);
         }
