@@ -160,8 +160,8 @@ pub struct Simulation<const D: usize> {
     sub: Option<subdomain::Subdomain<D>>,
 }
 
-/// Updates the Verlet lists for `pos`, where the scene keeps them, else builds the grid; the
-/// pair loop's neighbours either way.
+/// Updates the Verlet lists for `pos`, where the scene keeps them, else builds the grid, and
+/// returns the neighbours to visit from whichever it updated.
 fn refresh<'a, const D: usize>(
     lists: &'a mut Option<Box<NeighbourList<D>>>,
     grid: &'a mut Grid<D>,
