@@ -93,11 +93,49 @@ fn bad_probes_are_refused_naming_the_key() {
             "reference.solution",
             "under no hydrostatic block",
         ),
+        (
+            "a force on no boundary",
+            vec![
+                ("probes.half.kind", "\"force\""),
+                ("probes.half.at", "[0.2, 0.2]"),
+                ("probes.half.boundary", "\"lid\""),
+            ],
+            "probes.half.at",
+            "a force probe takes boundary, face, about, not at",
+        ),
+        (
+            "a force on a boundary the case lacks",
+            vec![("probes.load.kind", "\"force\""), ("probes.load.boundary", "\"lid\"")],
+            "probes.load.boundary",
+            "names no boundary; the case's are tank",
+        ),
+        (
+            "a force on a face the tank lacks",
+            vec![
+                ("probes.load.kind", "\"force\""),
+                ("probes.load.boundary", "\"tank\""),
+                ("probes.load.face", "\"-z\""),
+            ],
+            "probes.load.face",
+            "is not a walled face of boundary tank",
+        ),
     ];
     for (what, overrides, key, message) in cases {
         let e = refused(tank, &overrides);
         assert!(e.contains(key) && e.contains(message), "{what}: {e}");
     }
+    let e = refused(
+        "poiseuille.toml",
+        &[
+            ("walls.model", "\"mirror\""),
+            ("probes.drag.kind", "\"force\""),
+            ("probes.drag.boundary", "\"plates\""),
+        ],
+    );
+    assert!(
+        e.contains("probes.drag.kind") && e.contains("walls.model = \"fixed_particles\""),
+        "{e}"
+    );
     let e = refused(
         "dam_break_3d.toml",
         &[("probes.inside.kind", "\"point\""), ("probes.inside.at", "[0.75, 0.05, 0.2]")],
@@ -145,8 +183,21 @@ fn an_error_names_the_line_of_the_probe() {
 /// The shipped tank, 40 spacings deep (1600 fluid particles), for 5 √(H/g): the floor of the
 /// hydrostatic check.
 #[test]
-fn the_tank_at_rest_reads_rho0_g_d() {
-    let c = case("hydrostatic_tank.toml", &[]);
+fn the_tank_at_rest_reads_rho0_g_d_and_carries_the_weight_of_its_water() {
+    // the load on the whole tank and on its floor, each averaged over 0.75 s
+    let c = case(
+        "hydrostatic_tank.toml",
+        &[
+            ("probes.load.kind", "\"force\""),
+            ("probes.load.boundary", "\"tank\""),
+            ("probes.load.average", "0.75"),
+            ("probes.load.about", "[0.2, 0.0]"),
+            ("probes.floor_load.kind", "\"force\""),
+            ("probes.floor_load.boundary", "\"tank\""),
+            ("probes.floor_load.face", "\"-y\""),
+            ("probes.floor_load.average", "0.75"),
+        ],
+    );
     let sim = run(&c);
     let s = sim.summary();
     assert_eq!(s.particles_lost, 0);
@@ -168,8 +219,32 @@ fn the_tank_at_rest_reads_rho0_g_d() {
     let last = level.last().unwrap()[0];
     assert!((last - h).abs() < 0.5 * 0.01, "the gauge reads {last}");
     let summary = &s.probes;
-    assert_eq!(summary.len(), 6);
+    assert_eq!(summary.len(), 8);
     assert!(summary.iter().all(|p| p.file == format!("probes/{}.csv", p.name) && p.samples > 1));
+    // the mean over 0.25 s to 1 s of the force on the tank: the water's weight, straight down,
+    // without a moment about the floor's middle
+    let weight: f64 = (0..f.kind.len()).filter(|&i| f.kind[i] == 0).map(|i| f.mass[i] * g).sum();
+    let probes = sim.probes();
+    let mean = |name: &str, column: &str| {
+        let p = probes.iter().find(|p| p.name == name).unwrap();
+        let (k, values) = (p.columns.iter().position(|c| c == column).unwrap(), p.column(0));
+        let i = values.iter().zip(&p.times).position(|(_, t)| *t >= 0.625).unwrap();
+        p.column(k)[i]
+    };
+    assert_eq!(
+        probes.iter().find(|p| p.name == "load").unwrap().columns,
+        ["f_x", "f_y", "fp_x", "fp_y", "fv_x", "fv_y", "m_z"]
+    );
+    let load = mean("load", "f_y");
+    assert!(
+        (load / weight + 1.0).abs() < 0.005,
+        "the tank carries {load} N/m of a weight {weight} N/m"
+    );
+    assert!(mean("load", "f_x").abs() < 1e-6 * weight && mean("load", "m_z").abs() < 1e-6 * weight);
+    assert!((mean("load", "fp_y") / load - 1.0).abs() < 1e-3, "the load is the pressure's");
+    // the floor alone: the walls beside it carry a little through the corners
+    let floor = mean("floor_load", "f_y");
+    assert!(floor > load && floor < 0.98 * load, "the floor carries {floor} of {load}");
 }
 
 #[test]
@@ -265,4 +340,32 @@ fn an_averaged_sensor_reads_the_impact_without_suction_below_rho_g_h() {
     assert!(raw_low < -rho_g_h, "the raw signal dips to {raw_low} Pa");
     assert!(low > -rho_g_h, "averaged over 5 ms: {low} Pa");
     assert!(peak > rho_g_h && peak < raw_peak, "the impact's peak, {peak} Pa (raw {raw_peak})");
+}
+
+#[test]
+fn a_submerged_disc_at_rest_carries_its_buoyancy() {
+    // a disc of radius 10 Δx at mid-depth in a tank 0.2 m wide, its force averaged over 1 s
+    let (radius, rho, g) = (0.05, 1000.0, 9.81);
+    let text = format!(
+        "dimension = 2\n[fluid]\ndensity = {rho}\nviscosity = 1.0e-6\nmax_speed = 1.0\n[particles]\nspacing = 0.005\n\
+         [domain]\nmin = [0.0, 0.0]\nmax = [0.2, 0.3]\n\
+         [blocks.water]\nshape = \"box\"\nmin = [0.0, 0.0]\nmax = [0.2, 0.25]\npressure = \"hydrostatic\"\n\
+         [boundaries.tank]\nshape = \"box\"\nmin = [0.0, 0.0]\nmax = [0.2, 0.3]\nfaces = [\"-x\", \"+x\", \"-y\"]\n\
+         [boundaries.body]\nshape = \"sphere\"\ncentre = [0.1, 0.12]\nradius = {radius}\nsolid = true\n\
+         [forces]\ngravity = [0.0, -{g}]\n[walls]\nmodel = \"fixed_particles\"\npressure = \"extrapolated\"\n\
+         [time]\nt_end = 1.5\n[probes.lift]\nkind = \"force\"\nboundary = \"body\"\naverage = 1.0\n"
+    );
+    let sim = run(&Case::from_toml(&text, &[]).unwrap());
+    let lift = sim.probes().into_iter().find(|p| p.name == "lift").unwrap();
+    let i = lift.times.iter().position(|t| *t >= 1.0).unwrap();
+    let (fx, fy) = (lift.column(0)[i], lift.column(1)[i]);
+    let buoyancy = rho * g * std::f64::consts::PI * radius * radius;
+    // the lattice cells the disc displaces: 316, where πR²/Δx² = 314.2
+    let displaced = sim.summary().particles.removed as f64 * 0.005 * 0.005 * rho * g;
+    assert!((fy / buoyancy - 1.0).abs() < 0.01, "{fy} N/m against ρ g V = {buoyancy} N/m");
+    assert!(
+        (fy / displaced - 1.0).abs() < 0.005,
+        "{fy} N/m against the displaced lattice's {displaced} N/m"
+    );
+    assert!(fx.abs() < 1e-3 * buoyancy, "{fx}");
 }

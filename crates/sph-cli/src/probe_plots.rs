@@ -78,7 +78,7 @@ pub fn write_all(dir: &Path, sim: &AnySimulation, case: &str) -> Result<()> {
         let axes = Axes {
             title,
             x_desc,
-            y_desc: unit(&stem),
+            y_desc: unit(&stem, d),
             x_log: false,
             y_log: false,
             legend: SeriesLabelPosition::UpperRight,
@@ -138,12 +138,14 @@ fn components(s: &Series, picked: &[usize]) -> Vec<Vec<usize>> {
     groups.into_iter().map(|g| g.1).collect()
 }
 
-/// The axis description of a field.
-fn unit(stem: &str) -> String {
+/// The axis description of a field in `d` dimensions (a 2D force is per metre of depth).
+fn unit(stem: &str, d: usize) -> String {
     match stem {
         "p" => "p (Pa)".into(),
         "rho" => "ρ (kg/m³)".into(),
         "u" => "velocity (m/s)".into(),
+        "f" if d == 2 => "force (N/m)".into(),
+        "f" => "force (N)".into(),
         other => format!("{other} (m)"),
     }
 }

@@ -386,3 +386,45 @@ fn snapshots_count_the_particles_left_as_some_leave_the_domain() {
         }
     });
 }
+
+#[test]
+fn xdmf_draws_each_model_surface_beside_the_particles_and_moves_it_with_its_boundary() {
+    // the beach, coarse, for 0.05 s: its slope a polygon, pushed along -x at 0.2 m/s
+    let out = tmp("surfaces");
+    let o = Command::new(env!("CARGO_BIN_EXE_sph"))
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .args(["run", "cases/beach_2d.toml", "--quiet", "--out"])
+        .arg(&out)
+        .args([
+            "--set",
+            "particles.spacing=0.02",
+            "--set",
+            "time.t_end=0.05",
+            "--set",
+            "output.snapshot_interval=0.025",
+        ])
+        .args(["--set", "boundaries.beach.motion={ kind = \"translate\", velocity = [-0.2, 0.0] }"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    check_xdmf(&out, |doc, file, _| {
+        let beach = doc.descendants().find(|n| n.attribute("Name") == Some("beach")).unwrap();
+        assert_eq!(beach.attribute("CollectionType"), Some("Temporal"));
+        let grids: Vec<_> = beach.children().filter(|n| n.has_tag_name("Grid")).collect();
+        assert_eq!(grids.len(), steps(file).len());
+        let topology = grids[0].children().find(|n| n.has_tag_name("Topology")).unwrap();
+        assert_eq!(topology.attribute("TopologyType"), Some("Polyline"));
+        assert_eq!(topology.attribute("NumberOfElements"), Some("3"));
+        let cells = file.values(&file.get("xdmf/surface_beach_cells").unwrap()).unwrap();
+        assert_eq!(cells.shape, [3, 2]);
+        // the outline counter-clockwise as given, moved 0.2 m/s × t along -x
+        for (k, t) in [(0, 0.0), (2, 0.05)] {
+            let v = column(file, &file.get(&format!("xdmf/Step#{k}")).unwrap(), "surface_beach");
+            let want = [1.5, 0.0, 0.0, 3.0, 0.0, 0.0, 3.0, 0.3, 0.0];
+            for (i, (a, b)) in v.iter().zip(want).enumerate() {
+                let shift = if i % 3 == 0 { -0.2 * t } else { 0.0 };
+                assert!((a - (b + shift)).abs() < 1e-12, "step {k}: {v:?}");
+            }
+        }
+    });
+}

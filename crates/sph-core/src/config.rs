@@ -57,6 +57,10 @@ pub struct Case {
     /// the line; not part of the format.
     #[serde(skip)]
     pub origin: Option<Origin>,
+    /// The folder of the case file, which model files are relative to (none: the working
+    /// directory); not part of the format.
+    #[serde(skip)]
+    pub dir: Option<std::path::PathBuf>,
 }
 
 /// `[output]`: snapshots of the particle fields (the `sph` command writes them to HDF5).
@@ -675,7 +679,9 @@ impl Case {
     /// (one that cannot be read is [`Error::CaseFile`]).
     pub fn from_file(path: &std::path::Path, overrides: &[(String, String)]) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(Error::CaseFile)?;
-        Self::from_toml(&text, overrides)
+        let mut case = Self::from_toml(&text, overrides)?;
+        case.dir = path.parent().map(std::path::Path::to_path_buf);
+        Ok(case)
     }
 
     /// Reads a case from TOML text, then applies `overrides` (dotted key, TOML value) in order.
@@ -835,7 +841,7 @@ impl Case {
             non_negative("averaging.t_start", a.t_start)?;
         }
         for (name, probe) in &self.probes {
-            probe.check(name, &self.domain.min, &self.domain.max, self.blocks.keys())?;
+            probe.check(name, self)?;
         }
         if let Some(o) = &self.output {
             if let Some(i) = o.snapshot_interval {

@@ -248,6 +248,11 @@ impl AnySimulation {
         both!(self, s => s.probes().series())
     }
 
+    /// The surfaces of the model boundaries (meshes, polygons), in name order.
+    pub fn surfaces(&self) -> Vec<scene::models::Surface> {
+        both!(self, s => s.boundaries().iter().filter_map(scene::models::Surface::of).collect())
+    }
+
     /// The probes' kinds and points, in name order: (kind, points flattened, N × dimension).
     pub fn probe_layout(&self) -> Vec<(config::ProbeKind, Vec<f64>)> {
         both!(self, s => s.probes().list.iter().map(|p| (p.kind, p.points.iter().flat_map(|x| x.iter().copied()).collect())).collect())

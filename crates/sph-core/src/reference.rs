@@ -155,7 +155,7 @@ pub fn column_reference<const D: usize>(
 ) -> Result<ColumnReference> {
     let solution = r.solution;
     let name = r.column.clone().unwrap_or_default();
-    let Shape::Box { lo, hi } = Shape::<D>::from_keys(&case.blocks[&name].shape) else {
+    let Some(Shape::Box { lo, hi }) = Shape::<D>::from_keys(&case.blocks[&name].shape) else {
         return Err(misfit(solution, format!("the column (block {name}) must be a box")));
     };
     let dx = case.particles.spacing;
@@ -250,7 +250,12 @@ pub fn taylor_green_reference<const D: usize>(case: &Case, r: &Reference) -> Res
     if nu <= 0.0 {
         return Err(Error::invalid("fluid.viscosity", nu, "the decaying vortex needs a viscous fluid"));
     }
-    let (lo, hi) = Shape::<D>::from_keys(&block.shape).bounds();
+    let Some((lo, hi)) = Shape::<D>::from_keys(&block.shape).map(|s| s.bounds()) else {
+        return Err(misfit(
+            solution,
+            format!("block {name} must be a box that fills the periodic domain"),
+        ));
+    };
     let (dlo, dhi) = (&case.domain.min, &case.domain.max);
     let periodic = case.periodic();
     for k in 0..D {
@@ -319,7 +324,7 @@ mod tests {
         let re = 1.0 * 1.0 / c.fluid.viscosity;
         assert!((r.decay_rate() + 8.0 * std::f64::consts::PI.powi(2) / re).abs() < 1e-12);
         let block = &c.blocks["fluid"];
-        let initial = BlockFields::<2>::new(block, &Shape::from_keys(&block.shape), 1000.0, None);
+        let initial = BlockFields::<2>::new(block, &Shape::from_keys(&block.shape).expect("a box"), 1000.0, None);
         for x in [Vector::<2>::new(0.13, 0.71), Vector::<2>::new(0.9, 0.05)] {
             assert!((r.velocity(&x, 0.0) - initial.velocity(&x)).norm() < 1e-14);
             let ratio = r.velocity(&x, 1.0).norm() / r.velocity(&x, 0.0).norm();

@@ -9,11 +9,15 @@
 pub mod boundaries;
 pub mod fields;
 pub mod fill;
+pub mod mesh;
+pub mod model_file;
+pub mod models;
 mod passes;
 pub mod shapes;
 
-use boundaries::{Boundary, WallPlane};
+use boundaries::{Boundary, WallPlane, WallSurface};
 use fields::BlockFields;
+use models::Fit;
 use passes::{LaminarTerm, NoSlipKind, pair_rates};
 use shapes::Shape;
 
@@ -64,10 +68,11 @@ struct Fluid<const D: usize> {
 }
 
 /// Fills the blocks in name order, refusing blocks that overlap, and removes the fluid that
-/// overlaps a wall.
+/// overlaps a wall ([`fill::overlaps_wall`], `cells` the solids' wall particles).
 fn fill_blocks<const D: usize>(
     case: &Case,
     boundaries: &[Boundary<D>],
+    cells: &[Option<fill::WallCells<D>>],
     fields: &[(String, Shape<D>, BlockFields<D>)],
     origin: &Vector<D>,
 ) -> Result<Fluid<D>> {
@@ -93,9 +98,10 @@ fn fill_blocks<const D: usize>(
                     format!("overlaps block {other} (at {:?}): blocks may touch, not overlap", x.as_slice()),
                 ));
             }
-            if fill::overlaps_wall(&x, boundaries, dx) {
+            if fill::overlaps_wall(&x, boundaries, cells, dx) {
                 fluid.removed += 1;
             } else {
+                let x = fill::clear_of_solids(x, boundaries, cells, dx);
                 fluid.particles.push((x, f.velocity(&x), f.pressure(&x)));
             }
         }
@@ -163,7 +169,7 @@ fn layers(walls: &Walls, radius: f64, dx: f64) -> Option<usize> {
 /// Whether a boundary moves other than along its own faces (a piston, a solid that moves).
 fn moves_across<const D: usize>(b: &Boundary<D>) -> bool {
     b.motion
-        .is_some_and(|m| b.solid() || b.planes().iter().any(|p| p.normal.dot(&m.direction()).abs() > 0.0))
+        .is_some_and(|m| !b.flat() || b.planes().iter().any(|p| p.normal.dot(&m.direction()).abs() > 0.0))
 }
 
 /// The no-slip model of fixed wall particles where the case leaves `walls.no_slip` out: the
@@ -173,7 +179,7 @@ fn moves_across<const D: usize>(b: &Boundary<D>) -> bool {
 fn default_no_slip<const D: usize>(case: &Case, boundaries: &[Boundary<D>]) -> NoSlipModel {
     let still = boundaries.iter().all(|b| !moves_across(b));
     let serves =
-        case.fluid.viscosity > 0.0 && case.fluid.viscous_term == ViscousTerm::Morris && still && boundaries.iter().all(|b| !b.solid());
+        case.fluid.viscosity > 0.0 && case.fluid.viscous_term == ViscousTerm::Morris && still && boundaries.iter().all(|b| b.flat());
     match (serves, still) {
         (true, _) => NoSlipModel::Quadratic,
         (false, true) => NoSlipModel::Morris,
@@ -186,12 +192,13 @@ fn check_treatment<const D: usize>(case: &Case, b: &Boundary<D>) -> Result<()> {
     let moves_across = moves_across(b);
     let refuse = |key: &str, value: &str, why: String| Err(Error::invalid(key, value, why));
     match treatment(case, &b.name)? {
-        Walls::Mirror { .. } if b.solid() => refuse(
+        Walls::Mirror { .. } if !b.flat() => refuse(
             "walls.model",
             "\"mirror\"",
             format!(
-                "mirror images serve the flat faces of a container; boundary {} is a solid {}: use fixed_particles or lennard_jones",
+                "mirror images serve the flat faces of a box container; boundary {} is a {} {}: use fixed_particles or lennard_jones",
                 b.name,
+                if b.solid() { "solid" } else { "container" },
                 b.shape.kind().name()
             ),
         ),
@@ -271,22 +278,25 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     let mut passes = vec!["equation_of_state".to_string()];
 
     let walls = &case.walls;
+    let mut warnings = physical_range(case);
+    let dir = case.dir.as_deref();
+    let mut models = models::Models::default();
     let mut boundaries = Vec::new();
     for (name, table) in &case.boundaries {
         let depth = layers(treatment(case, name)?, radius, dx).map_or(radius, |l| l as f64 * dx);
-        let b = Boundary::new(name, table, depth, periodic);
+        let fit = if table.solid { Fit::Meets } else { Fit::Inside };
+        let shape = models.load(&table.shape, &format!("boundaries.{name}"), dir, &domain, fit, &mut warnings)?;
+        let b = Boundary::new(name, table, shape, depth, periodic);
         check_treatment(case, &b)?;
         boundaries.push(b);
     }
-    check_memory(case, &domain, &boundaries, radius)?;
-    let blocks: Vec<(String, Shape<D>, BlockFields<D>)> = case
-        .blocks
-        .iter()
-        .map(|(name, b)| {
-            let shape = Shape::from_keys(&b.shape);
-            (name.clone(), shape, BlockFields::new(b, &shape, rho0, gravity))
-        })
-        .collect();
+    let mut blocks: Vec<(String, Shape<D>, BlockFields<D>)> = Vec::new();
+    for (name, b) in &case.blocks {
+        let shape = models.load(&b.shape, &format!("blocks.{name}"), dir, &domain, Fit::Inside, &mut warnings)?;
+        let fields = BlockFields::new(b, &shape, rho0, gravity);
+        blocks.push((name.clone(), shape, fields));
+    }
+    check_memory(case, &domain, &blocks, &boundaries, radius)?;
     if let Some((name, _, _)) = blocks.iter().find(|b| b.2.hydrostatic() && gravity.is_none()) {
         return Err(Error::invalid(
             &format!("blocks.{name}.pressure"),
@@ -294,15 +304,6 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
             "needs gravity: set forces.gravity",
         ));
     }
-    let fluid = fill_blocks(case, &boundaries, &blocks, &domain.lo)?;
-    let free = free_surface(gravity, &domain, &boundaries, &fluid, dx);
-
-    let mut particles = Particles::<D>::default();
-    for (x, v, p) in &fluid.particles {
-        particles.push(Kind::Fluid, *x, *v, eos.density(*p), mass, NO_PLANE);
-    }
-    let n_fluid = particles.len();
-
     // the wall planes: a container's faces first, in order, then each wall particle's own
     let mut planes: Vec<Plane<D>> = Vec::new();
     let mut plane_boundary: Vec<usize> = Vec::new();
@@ -311,10 +312,27 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         plane_boundary.extend(std::iter::repeat_n(i, faces.len()));
         planes.extend(faces);
     }
+    let list = match walls {
+        Walls::FixedParticles { .. } => wall_particles(&boundaries, dx, &domain, &mut planes, &mut plane_boundary)?,
+        _ => Vec::new(),
+    };
+    let cells: Vec<_> = (0..boundaries.len())
+        .map(|i| {
+            let mine = list.iter().filter(|w| plane_boundary[w.plane as usize] == i).map(|w| &w.x);
+            (boundaries[i].solid() && !list.is_empty()).then(|| fill::WallCells::new(mine, domain.lo, dx))
+        })
+        .collect();
+    let fluid = fill_blocks(case, &boundaries, &cells, &blocks, &domain.lo)?;
+    let free = free_surface(gravity, &domain, &boundaries, &fluid, dx);
+
+    let mut particles = Particles::<D>::default();
+    for (x, v, p) in &fluid.particles {
+        particles.push(Kind::Fluid, *x, *v, eos.density(*p), mass, NO_PLANE);
+    }
+    let n_fluid = particles.len();
     let up = up_axis(gravity);
     let mut n_moving = 0;
-    if matches!(walls, Walls::FixedParticles { .. }) {
-        let list = wall_particles(&boundaries, dx, &domain, &mut planes, &mut plane_boundary)?;
+    if !list.is_empty() {
         for w in &list {
             let p = wall_pressure(&w.x, &blocks, &boundaries, up, dx);
             particles.push(Kind::Wall, w.x, w.v, eos.density(p), mass, w.plane);
@@ -493,7 +511,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         passes,
         monitors,
         free_surface: free,
-        warnings: physical_range(case),
+        warnings,
     }))
 }
 
@@ -540,13 +558,18 @@ fn time_step(case: &Case, limits: Limits) -> Result<TimeStep> {
 
 /// Refuses a scene too large for memory before it is built: its fluid blocks' lattice, a
 /// boundary's wall particles, the neighbour grid's cells over the domain.
-fn check_memory<const D: usize>(case: &Case, domain: &Domain<D>, boundaries: &[Boundary<D>], radius: f64) -> Result<()> {
+fn check_memory<const D: usize>(
+    case: &Case,
+    domain: &Domain<D>,
+    blocks: &[(String, Shape<D>, BlockFields<D>)],
+    boundaries: &[Boundary<D>],
+    radius: f64,
+) -> Result<()> {
     let dx = case.particles.spacing;
-    let estimate: f64 = case
-        .blocks
-        .values()
-        .map(|b| {
-            let (lo, hi) = b.shape.bounds(D);
+    let estimate: f64 = blocks
+        .iter()
+        .map(|(_, shape, _)| {
+            let (lo, hi) = shape.bounds();
             (0..D).map(|k| hi[k] - lo[k]).product::<f64>() / dx.powi(D as i32)
         })
         .sum();
@@ -599,7 +622,7 @@ struct WallPasses<const D: usize> {
     /// Whether the density diffusion floors wall densities at ρ₀.
     diffusion_floor: bool,
     extrapolated: Option<ExtrapolatedPressure<D, Smoothing<D>>>,
-    backstop: Option<Backstop<D, Shape<D>, boundaries::Motion<D>>>,
+    backstop: Option<Backstop<D, WallSurface<D>, boundaries::Motion<D>>>,
     quadratic_fit: Option<QuadraticFit<D, Smoothing<D>>>,
     margin: f64,
 }
@@ -649,7 +672,7 @@ fn wall_passes<const D: usize>(
                         .iter()
                         .flat_map(|b| b.planes().into_iter().map(|p| (p, b.motion)))
                         .collect(),
-                    solids: boundaries.iter().filter(|b| b.solid()).map(|b| (b.shape, b.motion)).collect(),
+                    solids: boundaries.iter().filter_map(|b| Some((WallSurface::of(b)?, b.motion))).collect(),
                     range: 0.25 * dx,
                     strength: 0.01 * c0 * c0,
                 });
@@ -692,13 +715,14 @@ fn wall_passes<const D: usize>(
             };
             match model.unwrap_or_else(default) {
                 NoSlipModel::Quadratic => {
-                    if let Some(b) = boundaries.iter().find(|b| b.solid()) {
+                    if let Some(b) = boundaries.iter().find(|b| !b.flat()) {
                         return Err(Error::invalid(
                             "walls.no_slip",
                             "\"quadratic\"",
                             format!(
-                                "the quadratic fit serves the flat faces of containers; boundary {} is a solid: use \"morris\"",
-                                b.name
+                                "the quadratic fit serves the flat faces of box containers; boundary {} is a {}: use \"morris\"",
+                                b.name,
+                                b.shape.kind().name()
                             ),
                         ));
                     }

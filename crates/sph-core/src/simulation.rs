@@ -25,7 +25,7 @@ use crate::integrate::{Limit, Limits, Tableau, adams_bashforth};
 use crate::kernel::Smoothing;
 use crate::monitors::{Measures, Monitor, Monitors, Peaks, hint};
 use crate::neighbours::{NeighbourList, Neighbours};
-use crate::particles::{Kind, Particles, Vector, permute};
+use crate::particles::{Kind, NO_PLANE, Particles, Vector, permute};
 use crate::physics::eos::Tait;
 use crate::physics::quadratic_wall::QuadraticFit;
 use crate::physics::rates::{Rates, Scratch};
@@ -79,7 +79,7 @@ pub struct Parts<const D: usize> {
     pub rates: Box<dyn Rates<D>>,
     pub mirrors: Option<Mirrors<D>>,
     pub lennard_jones: Option<LennardJones<D>>,
-    pub backstop: Option<Backstop<D, crate::scene::shapes::Shape<D>, Motion<D>>>,
+    pub backstop: Option<Backstop<D, crate::scene::boundaries::WallSurface<D>, Motion<D>>>,
     pub body: Option<Vector<D>>,
     pub tableau: Tableau,
     pub integrator: IntegratorKind,
@@ -412,6 +412,7 @@ impl<const D: usize> Simulation<D> {
             self.probe();
             self.warn_dry_probes();
             self.report_taylor_green();
+            self.initial_force_limit();
         }
         let mut target = until;
         if let Some(&t) = self.reference_times().get(self.next_report) {
@@ -539,11 +540,49 @@ impl<const D: usize> Simulation<D> {
         let time = self.time;
         self.s.particles.truncate(self.n_real);
         self.with_all(|sim, p, n_fluid| {
+            sim.s.grid.build(&p.pos);
+            let loads = sim.s.probes.weighs(time).then(|| sim.loads(p, n_fluid, time));
             let s = &mut sim.s;
-            s.grid.build(&p.pos);
-            s.probes.sample(p, &s.grid, n_fluid, time);
+            s.probes.sample(p, &s.grid, n_fluid, loads.as_ref(), time);
         });
         self.release_grid();
+    }
+
+    /// The loads of the fluid on the boundaries in the state `p` of time `t` (all the
+    /// particles, `grid` built on them): the pair forces from the pressures of this state, as
+    /// the next evaluation will have them, and the backstop's pushes.
+    fn loads(&self, p: &Particles<D>, n_fluid: usize, t: f64) -> crate::probes::force::Loads<D> {
+        let s = &self.s;
+        let mut q = p.clone();
+        let eos = s.eos;
+        let floor = if s.wall_suction { f64::NEG_INFINITY } else { 0.0 };
+        for (i, (pr, r)) in q.p.iter_mut().zip(&q.rho).enumerate() {
+            *pr = if i < n_fluid {
+                eos.pressure(*r)
+            } else {
+                eos.pressure(*r).max(floor)
+            };
+        }
+        let neighbours = Neighbours::Cells(&s.grid);
+        if let Some(e) = &s.extrapolated {
+            let n = q.len();
+            e.apply(&mut q, neighbours, n_fluid, n, &eos, floor);
+        }
+        let pairs = s.rates.wall_pair_forces(&q, neighbours, n_fluid);
+        let mut pushes = Vec::new();
+        if let Some(b) = &s.backstop {
+            let solids: Vec<usize> = (0..s.boundaries.len()).filter(|&i| !s.boundaries[i].flat()).collect();
+            for a in 0..n_fluid {
+                b.each(&q.pos[a], t, |k, acc| {
+                    let (boundary, plane) = match k.checked_sub(b.planes.len()) {
+                        None => (s.plane_boundary[k], k as u32),
+                        Some(j) => (solids[j], NO_PLANE),
+                    };
+                    pushes.push((a, boundary, plane, acc));
+                });
+            }
+        }
+        crate::probes::force::Loads::new(&q, &pairs, &s.plane_boundary, &pushes)
     }
 
     /// Warns of each probe whose first sample is dry: a sensor placed outside the fluid.
@@ -569,6 +608,11 @@ impl<const D: usize> Simulation<D> {
         if self.s.neighbours.is_some() {
             self.s.grid.release();
         }
+    }
+
+    /// The scene's boundaries, in name order.
+    pub fn boundaries(&self) -> &[crate::scene::boundaries::Boundary<D>] {
+        &self.s.boundaries
     }
 
     /// The case's probes.
@@ -790,6 +834,19 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// The largest of the fluid's accelerations and the body force.
+    /// The first step's force limit from the accelerations at the start (a fluid particle
+    /// placed within the backstop's range of a curved wall is pushed at once): the state is
+    /// evaluated once more, and the evaluation not counted.
+    fn initial_force_limit(&mut self) {
+        if !matches!(self.s.time_step, TimeStep::Adaptive { .. }) {
+            return;
+        }
+        let (interactions, gathers) = (self.interactions, self.gathers);
+        self.evaluate(self.time);
+        self.max_accel = decomposition::max(subdomain::comm_of(&self.sub), self.largest_acceleration());
+        (self.interactions, self.gathers) = (interactions, gathers);
+    }
+
     fn largest_acceleration(&self) -> f64 {
         let body = self.s.body.map_or(0.0, |b| b.norm());
         self.acc[..self.own_fluid()]

@@ -21,6 +21,9 @@ pub enum ProbeKind {
     Front,
     /// The residual height of a block's column at the wall it stood against.
     ColumnHeight,
+    /// The force and moment the fluid puts on a boundary (`boundary`, one of its faces with
+    /// `face`), about the point `about`.
+    Force,
 }
 
 impl ProbeKind {
@@ -32,6 +35,7 @@ impl ProbeKind {
             Self::Gauge => "gauge",
             Self::Front => "front",
             Self::ColumnHeight => "column_height",
+            Self::Force => "force",
         }
     }
 
@@ -43,6 +47,7 @@ impl ProbeKind {
             Self::Gauge => &[Level],
             Self::Front => &[Front],
             Self::ColumnHeight => &[Height],
+            Self::Force => &[Force, PressureForce, ViscousForce, Moment],
         }
     }
 
@@ -53,6 +58,7 @@ impl ProbeKind {
             Self::Line => &["from", "to", "points"],
             Self::Gauge => &["from", "to"],
             Self::Front | Self::ColumnHeight => &["block", "axis"],
+            Self::Force => &["boundary", "face", "about"],
         }
     }
 }
@@ -74,6 +80,14 @@ pub enum ProbeField {
     Front,
     /// Height (m) of the column above the floor.
     Height,
+    /// The force on the boundary (N; N/m in 2D): `f_x`, `f_y`, `f_z`.
+    Force,
+    /// Its pressure part: `fp_x`, ….
+    PressureForce,
+    /// Its viscous part (the viscous and dissipation terms): `fv_x`, ….
+    ViscousForce,
+    /// The moment about `about` (N m): `m_z` in 2D, `m_x`, `m_y`, `m_z` in 3D.
+    Moment,
 }
 
 impl ProbeField {
@@ -85,6 +99,10 @@ impl ProbeField {
             Self::Level => "level",
             Self::Front => "front",
             Self::Height => "height",
+            Self::Force => "force",
+            Self::PressureForce => "pressure_force",
+            Self::ViscousForce => "viscous_force",
+            Self::Moment => "moment",
         }
     }
 }
@@ -111,12 +129,21 @@ pub struct ProbeTable {
     /// The axis the front runs along (default: the first axis across gravity).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axis: Option<String>,
+    /// The boundary a force probe weighs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub boundary: Option<String>,
+    /// One walled face of a container boundary ("-y", …) that a force probe weighs alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub face: Option<String>,
+    /// The point a force probe takes the moment about (default: the origin).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub about: Option<Vec<f64>>,
     /// Simulated seconds between samples, taken at the first step at or after each multiple (default:
     /// every step).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interval: Option<f64>,
-    /// A point's or line's integration time (s): each value written is the average of the
-    /// samples of every step over the window of this width centred on it.
+    /// A point's, line's or force's integration time (s): each value written is the average
+    /// of the samples of every step over the window of this width centred on it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub average: Option<f64>,
     /// The fields to record (default: all the kind has).
@@ -133,10 +160,11 @@ impl ProbeTable {
         self.fields.clone().unwrap_or_else(|| self.kind.fields().to_vec())
     }
 
-    /// Checks the probe `name`'s keys and ranges against the domain `[lo, hi]`; `blocks` are
-    /// the case's block names.
-    pub fn check<'a>(&self, name: &str, lo: &[f64], hi: &[f64], mut blocks: impl Iterator<Item = &'a String>) -> Result<()> {
+    /// Checks the probe `name`'s keys and ranges against the `case`'s domain, blocks and
+    /// boundaries.
+    pub fn check(&self, name: &str, case: &super::Case) -> Result<()> {
         let at = format!("probes.{name}");
+        let (lo, hi) = (&case.domain.min, &case.domain.max);
         let d = lo.len();
         let kind = self.kind.name();
         let given = [
@@ -146,10 +174,13 @@ impl ProbeTable {
             ("points", self.points.is_some()),
             ("block", self.block.is_some()),
             ("axis", self.axis.is_some()),
+            ("boundary", self.boundary.is_some()),
+            ("face", self.face.is_some()),
+            ("about", self.about.is_some()),
         ];
         let keys = self.kind.keys();
         for (key, set) in given {
-            let optional = key == "axis";
+            let optional = matches!(key, "axis" | "face" | "about");
             if set && !keys.contains(&key) {
                 return Err(Error::invalid(
                     &format!("{at}.{key}"),
@@ -193,12 +224,15 @@ impl ProbeTable {
             ));
         }
         if let Some(b) = &self.block
-            && !blocks.any(|name| name == b)
+            && !case.blocks.contains_key(b)
         {
             return Err(Error::invalid(&format!("{at}.block"), format!("\"{b}\""), "names no block"));
         }
         if let Some(a) = &self.axis {
             axis_index(&format!("{at}.axis"), a, d)?;
+        }
+        if let Some(b) = &self.boundary {
+            self.check_force(&at, b, case)?;
         }
         if let Some(i) = self.interval {
             positive(&format!("{at}.interval"), i)?;
@@ -206,11 +240,11 @@ impl ProbeTable {
         if let Some(w) = self.average {
             let key = format!("{at}.average");
             positive(&key, w)?;
-            if !matches!(self.kind, ProbeKind::Point | ProbeKind::Line) {
+            if !matches!(self.kind, ProbeKind::Point | ProbeKind::Line | ProbeKind::Force) {
                 return Err(Error::invalid(
                     &key,
                     w,
-                    format!("averages point and line probes, not a {kind} probe"),
+                    format!("averages point, line and force probes, not a {kind} probe"),
                 ));
             }
             if self.interval.is_some() {
@@ -239,6 +273,56 @@ impl ProbeTable {
                     ));
                 }
             }
+        }
+        Ok(())
+    }
+}
+
+impl ProbeTable {
+    /// A force probe's boundary, face and point: a boundary of the case, of fixed wall
+    /// particles (whose pair forces it sums), a face it walls, a point of the dimension.
+    fn check_force(&self, at: &str, b: &str, case: &super::Case) -> Result<()> {
+        let Some(table) = case.boundaries.get(b) else {
+            let names: Vec<&str> = case.boundaries.keys().map(String::as_str).collect();
+            return Err(Error::invalid(
+                &format!("{at}.boundary"),
+                format!("\"{b}\""),
+                format!(
+                    "names no boundary; the case's are {}",
+                    if names.is_empty() { "none".into() } else { names.join(", ") }
+                ),
+            ));
+        };
+        if !matches!(case.walls, super::Walls::FixedParticles { .. }) {
+            return Err(Error::invalid(
+                &format!("{at}.kind"),
+                "\"force\"",
+                format!(
+                    "sums the pair forces between the fluid and a boundary's wall particles: walls.model = \"fixed_particles\" (this case's is \"{}\")",
+                    case.walls.name()
+                ),
+            ));
+        }
+        if let Some(face) = &self.face {
+            let walled = match (&table.faces, table.solid) {
+                (_, true) => Vec::new(),
+                (Some(names), false) => names.clone(),
+                (None, false) => super::FACES[..2 * case.dimension].iter().map(|f| f.to_string()).collect(),
+            };
+            if !walled.contains(face) {
+                return Err(Error::invalid(
+                    &format!("{at}.face"),
+                    format!("\"{face}\""),
+                    if walled.is_empty() {
+                        format!("boundary {b} is a solid: it has no faces (leave face out for its whole load)")
+                    } else {
+                        format!("is not a walled face of boundary {b}; its faces are {}", walled.join(", "))
+                    },
+                ));
+            }
+        }
+        if let Some(p) = &self.about {
+            vector(&format!("{at}.about"), p, case.dimension)?;
         }
         Ok(())
     }

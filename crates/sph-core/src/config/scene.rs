@@ -33,6 +33,10 @@ pub enum ShapeKind {
     Sphere,
     /// A 3D cylinder of `radius` and `length` about `centre`, its axis along `axis`.
     Cylinder,
+    /// A 3D model from an STL or OBJ `file`, scaled, rotated and translated.
+    Mesh,
+    /// A 2D closed outline: its `vertices`, or a CSV `file` of x,y points.
+    Polygon,
 }
 
 impl ShapeKind {
@@ -41,7 +45,14 @@ impl ShapeKind {
             Self::Box => "box",
             Self::Sphere => "sphere",
             Self::Cylinder => "cylinder",
+            Self::Mesh => "mesh",
+            Self::Polygon => "polygon",
         }
+    }
+
+    /// Whether the shape is read from a file or an outline (a model), not made from numbers.
+    pub fn model(self) -> bool {
+        matches!(self, Self::Mesh | Self::Polygon)
     }
 }
 
@@ -62,13 +73,61 @@ pub struct ShapeKeys {
     pub axis: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub length: Option<f64>,
+    /// A model's file, relative to the case file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// A model's scale: one factor, or one per axis (applied first).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<Scale>,
+    /// A model's rotation (degrees): about x, y, z in that order (3D), about z (2D).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotate: Option<Scale>,
+    /// A model's translation (m), applied last.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub translate: Option<Vec<f64>>,
+    /// A polygon's vertices [[x, y], ...], in order around it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertices: Option<Vec<Vec<f64>>>,
+}
+
+/// A number, or one per axis.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum Scale {
+    One(f64),
+    PerAxis(Vec<f64>),
+}
+
+impl Scale {
+    /// The values, `n` of them for one number.
+    pub fn values(&self, n: usize) -> Vec<f64> {
+        match self {
+            Self::One(x) => vec![*x; n],
+            Self::PerAxis(v) => v.clone(),
+        }
+    }
 }
 
 /// The shape keys of each shape.
 const BOX_KEYS: [&str; 2] = ["min", "max"];
 const SPHERE_KEYS: [&str; 2] = ["centre", "radius"];
 const CYLINDER_KEYS: [&str; 4] = ["centre", "radius", "axis", "length"];
-const SHAPE_KEYS: [&str; 6] = ["min", "max", "centre", "radius", "axis", "length"];
+const MESH_KEYS: [&str; 1] = ["file"];
+/// The keys a model may add to the ones it needs.
+const PLACING_KEYS: [&str; 3] = ["scale", "rotate", "translate"];
+const SHAPE_KEYS: [&str; 11] = [
+    "min",
+    "max",
+    "centre",
+    "radius",
+    "axis",
+    "length",
+    "file",
+    "scale",
+    "rotate",
+    "translate",
+    "vertices",
+];
 
 /// `[blocks.NAME]`: fluid filling a shape on the lattice of `particles.spacing`.
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -233,18 +292,36 @@ impl ShapeKeys {
     /// Checks that the shape has its keys, and only those, with values in range; `at` is the
     /// table's dotted name.
     pub fn check(&self, at: &str, dimension: usize) -> Result<()> {
+        // a polygon takes its outline from its vertices or a file: the one given is needed
+        let outline = if self.file.is_some() { "file" } else { "vertices" };
         let needed: &[&str] = match self.shape {
             ShapeKind::Box => &BOX_KEYS,
             ShapeKind::Sphere => &SPHERE_KEYS,
             ShapeKind::Cylinder => &CYLINDER_KEYS,
+            ShapeKind::Mesh => &MESH_KEYS,
+            ShapeKind::Polygon => std::slice::from_ref(&outline),
+        };
+        let optional: &[&str] = if self.shape.model() { &PLACING_KEYS } else { &[] };
+        let takes = || {
+            let all: Vec<&str> = needed.iter().chain(optional).copied().collect();
+            let mut all = all.join(", ");
+            if self.shape == ShapeKind::Polygon {
+                all = format!("vertices or file, {}", PLACING_KEYS.join(", "));
+            }
+            all
         };
         let name = self.shape.name();
-        if self.shape == ShapeKind::Cylinder && dimension != 3 {
-            return Err(Error::invalid(
-                &format!("{at}.shape"),
-                "\"cylinder\"",
-                "a cylinder is 3D: in 2D use a \"sphere\" (a disc)",
-            ));
+        let dimensional = match self.shape {
+            ShapeKind::Cylinder | ShapeKind::Mesh => {
+                Some((3, "a cylinder or a mesh is 3D: in 2D use a \"sphere\" (a disc) or a \"polygon\""))
+            }
+            ShapeKind::Polygon => Some((2, "a polygon is 2D: in 3D use a \"mesh\" (an STL or OBJ file)")),
+            _ => None,
+        };
+        if let Some((d, why)) = dimensional
+            && d != dimension
+        {
+            return Err(Error::invalid(&format!("{at}.shape"), format!("\"{name}\""), why));
         }
         let given = [
             self.min.is_some(),
@@ -253,13 +330,18 @@ impl ShapeKeys {
             self.radius.is_some(),
             self.axis.is_some(),
             self.length.is_some(),
+            self.file.is_some(),
+            self.scale.is_some(),
+            self.rotate.is_some(),
+            self.translate.is_some(),
+            self.vertices.is_some(),
         ];
         for (key, given) in SHAPE_KEYS.iter().zip(given) {
-            if given && !needed.contains(key) {
+            if given && !needed.contains(key) && !optional.contains(key) {
                 return Err(Error::invalid(
                     &format!("{at}.{key}"),
                     "",
-                    format!("a {name} takes {}, not {key}", needed.join(", ")),
+                    format!("a {name} takes {}, not {key}", takes()),
                 ));
             }
             if !given && needed.contains(key) {
@@ -292,6 +374,55 @@ impl ShapeKeys {
         }
         if let Some(a) = &self.axis {
             axis_index(&format!("{at}.axis"), a, dimension)?;
+        }
+        self.check_placing(at, dimension)
+    }
+
+    /// A model's scale (positive, one or `dimension` factors), rotation (`dimension` = 3:
+    /// three angles; 2: one), translation and vertices (at least three points of two
+    /// coordinates).
+    fn check_placing(&self, at: &str, dimension: usize) -> Result<()> {
+        if let Some(s) = &self.scale {
+            let key = format!("{at}.scale");
+            let v = s.values(dimension);
+            vector(&key, &v, dimension)?;
+            if v.iter().any(|x| *x <= 0.0) {
+                return Err(Error::invalid(
+                    &key,
+                    format!("{v:?}"),
+                    "factors must be positive (a mirror image turns the model inside out)",
+                ));
+            }
+        }
+        if let Some(r) = &self.rotate {
+            let key = format!("{at}.rotate");
+            match (r, dimension) {
+                (Scale::One(a), 2) if a.is_finite() => {}
+                (Scale::PerAxis(v), 3) => vector(&key, v, 3)?,
+                _ => {
+                    return Err(Error::invalid(
+                        &key,
+                        "",
+                        if dimension == 3 {
+                            "takes three angles (degrees) about x, y and z, applied in that order: [ax, ay, az]"
+                        } else {
+                            "takes one angle (degrees) about z in 2D"
+                        },
+                    ));
+                }
+            }
+        }
+        if let Some(t) = &self.translate {
+            vector(&format!("{at}.translate"), t, dimension)?;
+        }
+        if let Some(v) = &self.vertices {
+            let key = format!("{at}.vertices");
+            if v.len() < 3 {
+                return Err(Error::invalid(&key, format!("{v:?}"), "a polygon needs at least three vertices"));
+            }
+            for p in v {
+                vector(&key, p, 2)?;
+            }
         }
         Ok(())
     }
@@ -378,12 +509,24 @@ impl Boundary {
     pub fn check(&self, name: &str, dimension: usize, periodic: &[bool]) -> Result<()> {
         let at = format!("boundaries.{name}");
         self.shape.check(&at, dimension)?;
-        if !self.solid && self.shape.shape != ShapeKind::Box {
+        if !self.solid && !matches!(self.shape.shape, ShapeKind::Box) && !self.shape.shape.model() {
             return Err(Error::invalid(
                 &format!("{at}.solid"),
                 "false",
                 format!(
-                    "a {} boundary is an obstacle: set solid = true (only a box can hold fluid inside)",
+                    "a {} boundary is an obstacle: set solid = true (only a box, a mesh or a polygon can hold fluid inside)",
+                    self.shape.shape.name()
+                ),
+            ));
+        }
+        if let Some(faces) = &self.faces
+            && self.shape.shape.model()
+        {
+            return Err(Error::invalid(
+                &format!("{at}.faces"),
+                format!("{faces:?}"),
+                format!(
+                    "a {} has walls all over its surface: leave faces out (a box has faces)",
                     self.shape.shape.name()
                 ),
             ));
@@ -423,6 +566,7 @@ impl Boundary {
                 }
             }
         } else if !self.solid
+            && self.shape.shape == ShapeKind::Box
             && let Some(k) = (0..dimension).find(|&k| periodic[k])
         {
             return Err(Error::invalid(
@@ -568,14 +712,20 @@ impl super::Case {
                 ),
             ))
         };
+        // a model's place is known once it is read ([`crate::scene::models`])
         for (name, b) in &self.blocks {
             b.check(name, d)?;
-            inside(format!("blocks.{name}"), &b.shape, &format!("block {name}"), &[true; 3])?;
+            if !b.shape.shape.model() {
+                inside(format!("blocks.{name}"), &b.shape, &format!("block {name}"), &[true; 3])?;
+            }
         }
         for (name, b) in &self.boundaries {
             b.check(name, d, &periodic)?;
             if let Some(w) = &b.walls {
                 w.check(&format!("boundaries.{name}.walls"))?;
+            }
+            if b.shape.shape.model() {
+                continue;
             }
             // a container's box may reach beyond the domain along the axes it has no wall
             // across: there it sets only how far its walls reach (a lid over a tank's walls);
@@ -621,9 +771,11 @@ impl super::Case {
 }
 
 impl ShapeKeys {
-    /// The bounding box of a checked shape.
+    /// The bounding box of a checked shape made from numbers (a model's is known once it is
+    /// read: empty here).
     pub fn bounds(&self, dimension: usize) -> (Vec<f64>, Vec<f64>) {
         match self.shape {
+            ShapeKind::Mesh | ShapeKind::Polygon => (Vec::new(), Vec::new()),
             ShapeKind::Box => (self.min.clone().unwrap_or_default(), self.max.clone().unwrap_or_default()),
             ShapeKind::Sphere | ShapeKind::Cylinder => {
                 let c = self.centre.clone().unwrap_or_default();

@@ -16,6 +16,7 @@ use crate::config::{Output, SnapshotField};
 use crate::ordered::Ordered;
 use crate::output::hdf5::{self, Array, Group, Object, Reader, Values, Writer};
 use crate::output::xdmf::{self, Number};
+use crate::scene::models::Surface;
 use crate::{AnySimulation, Case, Error, GridShape, Result, View};
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -85,6 +86,8 @@ pub struct Snapshots {
     /// The length of the vertex list `xdmf/vertices` (that of the first step written).
     vertices: usize,
     dimension: usize,
+    /// The model boundaries' surfaces.
+    surfaces: Vec<Surface>,
 }
 
 impl Snapshots {
@@ -166,6 +169,7 @@ impl Snapshots {
             xdmf: Vec::new(),
             vertices: 0,
             dimension: sim.dimension(),
+            surfaces: sim.surfaces(),
         };
         let beside = s.columns(s.dimension).into_iter().filter(|c| !matches!(c, Column::Position(_)));
         s.datasets = beside.map(|c| (c.name(), c.number())).collect();
@@ -220,22 +224,36 @@ impl Snapshots {
         };
         let address = self.file.object(&group, &links)?;
         self.file.link(&name, address);
-        self.add_xdmf_arrays(&name, f)?;
+        self.add_xdmf_arrays(&name, time, f)?;
         self.file.commit()?;
         self.written.push((time, steps, f.len()));
         self.schedule(time);
         self.write_xmf(None)
     }
 
-    /// Writes the positions (and velocities) of step `name` as N × 3 arrays into group `xdmf`,
-    /// and the vertex indices with the first step (and with a step of another particle count).
-    fn add_xdmf_arrays(&mut self, name: &str, f: &Ordered) -> Result<()> {
+    /// Writes the positions (and velocities) of step `name` at `time` as N × 3 arrays into
+    /// group `xdmf`, with the vertices of the model surfaces that move; the vertex indices and
+    /// the surfaces' cells (and the vertices of those that keep their place) with the first
+    /// step (and the indices with a step of another particle count).
+    fn add_xdmf_arrays(&mut self, name: &str, time: f64, f: &Ordered) -> Result<()> {
         let n = f.len();
         let indices = |file: &mut Writer| file.array(&Array::list((0..n as u32).collect::<Vec<_>>()));
         if self.xdmf.is_empty() {
             let vertices = indices(&mut self.file)?;
             self.xdmf.push((xdmf::VERTICES.into(), vertices));
             self.vertices = n;
+            for s in &self.surfaces {
+                let cells = s.cells.len() / s.nodes;
+                let at = self.file.array(&Array {
+                    shape: vec![cells as u64, s.nodes as u64],
+                    values: s.cells.clone().into(),
+                })?;
+                self.xdmf.push((xdmf::surface_cells(&s.name), at));
+                if s.motion.is_none() {
+                    let at = self.file.streamed(vec![s.vertices.len() as u64, 3], s.coordinates_at(0.0))?;
+                    self.xdmf.push((xdmf::surface_vertices(&s.name, false), at));
+                }
+            }
         }
         let mut arrays = vec![(xdmf::POSITION, false)];
         if self.fields.contains(&SnapshotField::Velocity) {
@@ -249,6 +267,12 @@ impl Snapshots {
             let value = |j, k| if velocity { f.velocity(j, k) } else { f.position(j, k) };
             let rows = (0..n).flat_map(|j| (0..3).map(move |k| value(j, k)));
             links.push((field, self.file.streamed(vec![n as u64, 3], rows)?));
+        }
+        let moving: Vec<&Surface> = self.surfaces.iter().filter(|s| s.motion.is_some()).collect();
+        let names: Vec<String> = moving.iter().map(|s| xdmf::surface_vertices(&s.name, true)).collect();
+        for (s, name) in moving.iter().zip(&names) {
+            let at = self.file.streamed(vec![s.vertices.len() as u64, 3], s.coordinates_at(time))?;
+            links.push((name.as_str(), at));
         }
         let step = self.file.object(&Group::default(), &links)?;
         self.xdmf.push((name.into(), step));
@@ -289,11 +313,23 @@ impl Snapshots {
     fn write_xmf(&self, grid: Option<(&GridShape, &[&'static str])>) -> Result<()> {
         let cell_datasets: Vec<&str> = VELOCITY[..self.dimension].iter().chain(&CELL_SCALARS).copied().collect();
         let steps: Vec<(f64, usize)> = self.written.iter().map(|w| (w.0, w.2)).collect();
+        let surfaces: Vec<xdmf::Surface> = self
+            .surfaces
+            .iter()
+            .map(|s| xdmf::Surface {
+                name: &s.name,
+                nodes: s.nodes,
+                cells: s.cells.len() / s.nodes,
+                vertices: s.vertices.len(),
+                moves: s.motion.is_some(),
+            })
+            .collect();
         let text = xdmf::text(&xdmf::Description {
             h5: "snapshots.h5",
             steps: &steps,
             vertices: self.vertices,
             datasets: &self.datasets,
+            surfaces: &surfaces,
             grid: grid.map(|(shape, groups)| xdmf::Grid {
                 shape,
                 groups,

@@ -1,6 +1,7 @@
 //! The XDMF file beside `snapshots.h5`: a temporal collection of Polyvertex grids, one per
-//! `Step#N`, and the background grid as a CoRectMesh with cell-centred averages, so that
-//! ParaView and VisIt open the whole series.
+//! `Step#N`, the surface of each model boundary (a Triangle or Polyline grid, a temporal
+//! collection of them where it moves), and the background grid as a CoRectMesh with
+//! cell-centred averages, so that ParaView and VisIt open the whole series.
 //!
 //! ParaView 5.11's Xdmf3 readers (`Xdmf3ReaderS`, `Xdmf3ReaderT`) read neither an `X_Y` or
 //! `X_Y_Z` geometry nor a `JOIN` function (no points, or a crash in 2D), and give a Polyvertex
@@ -43,7 +44,34 @@ pub struct Description<'a> {
     pub vertices: usize,
     /// The datasets of every step beside the positions (`vx` among them: a velocity vector).
     pub datasets: &'a [(&'static str, Number)],
+    /// The model boundaries' surfaces.
+    pub surfaces: &'a [Surface<'a>],
     pub grid: Option<Grid<'a>>,
+}
+
+/// A model boundary's surface: `cells` cells of `nodes` vertex indices each, in
+/// `xdmf/surface_NAME_cells`, over `vertices` vertices: in `xdmf/surface_NAME_vertices` where it
+/// keeps its place, else in `xdmf/Step#N/surface_NAME` at each step.
+pub struct Surface<'a> {
+    pub name: &'a str,
+    pub nodes: usize,
+    pub cells: usize,
+    pub vertices: usize,
+    pub moves: bool,
+}
+
+/// The names within group `xdmf` of a surface's cells and of its vertices (those of a surface
+/// that keeps its place, or of one step's of one that moves).
+pub fn surface_cells(name: &str) -> String {
+    format!("surface_{name}_cells")
+}
+
+pub fn surface_vertices(name: &str, moves: bool) -> String {
+    if moves {
+        format!("surface_{name}")
+    } else {
+        format!("surface_{name}_vertices")
+    }
 }
 
 /// The background grid: groups `grid/<group>` each holding the same cell datasets, shaped
@@ -122,6 +150,51 @@ pub fn text(d: &Description) -> String {
         x += "      </Grid>\n";
     }
     x += "    </Grid>\n";
+    for f in d.surfaces {
+        let topology = if f.nodes == 3 { "Triangle" } else { "Polyline" };
+        let grid = |x: &mut String, indent: &str, name: &str, time: Option<f64>, vertices: &str| {
+            let _ = writeln!(x, "{indent}<Grid Name=\"{name}\" GridType=\"Uniform\">");
+            if let Some(t) = time {
+                let _ = writeln!(x, "{indent}  <Time Value=\"{t:e}\"/>");
+            }
+            let _ = writeln!(
+                x,
+                "{indent}  <Topology TopologyType=\"{topology}\" NumberOfElements=\"{}\" NodesPerElement=\"{}\">",
+                f.cells, f.nodes
+            );
+            let cells = format!("{} {}", f.cells, f.nodes);
+            item(
+                x,
+                &format!("{indent}    "),
+                &cells,
+                Number::U32,
+                &format!("/{GROUP}/{}", surface_cells(f.name)),
+            );
+            let _ = writeln!(x, "{indent}  </Topology>\n{indent}  <Geometry GeometryType=\"XYZ\">");
+            item(x, &format!("{indent}    "), &format!("{} 3", f.vertices), Number::F64, vertices);
+            let _ = writeln!(x, "{indent}  </Geometry>\n{indent}</Grid>");
+        };
+        if f.moves {
+            let _ = writeln!(
+                x,
+                "    <Grid Name=\"{}\" GridType=\"Collection\" CollectionType=\"Temporal\">",
+                f.name
+            );
+            for (step, &(time, _)) in d.steps.iter().enumerate() {
+                let vertices = format!("/{GROUP}/Step#{step}/{}", surface_vertices(f.name, true));
+                grid(&mut x, "      ", &format!("{}#{step}", f.name), Some(time), &vertices);
+            }
+            x += "    </Grid>\n";
+        } else {
+            grid(
+                &mut x,
+                "    ",
+                f.name,
+                None,
+                &format!("/{GROUP}/{}", surface_vertices(f.name, false)),
+            );
+        }
+    }
     if let Some(g) = &d.grid {
         let reversed = |v: Vec<String>| v.into_iter().rev().collect::<Vec<_>>().join(" ");
         let dims = g.shape.dims.len();

@@ -50,6 +50,21 @@ pub trait Rates<const D: usize>: Send + Sync {
         drho: &mut [f64],
         acc: &mut [Vector<D>],
     ) -> Evaluation;
+
+    /// The force each fluid–wall pair puts on its wall particle, from pressures already in
+    /// `particles.p`: the opposite of what the fluid particle a takes from wall particle b,
+    /// F_b = −mₐ m_b K_ab, and its pressure part mₐ m_b (pₐ/ρₐ² + p_b/ρ_b²) ∇ₐWₐ_b.
+    fn wall_pair_forces(&self, particles: &Particles<D>, neighbours: Neighbours<'_, D>, n_fluid: usize) -> Vec<WallPairForce<D>>;
+}
+
+/// The force of one fluid particle on one wall particle ([`Rates::wall_pair_forces`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallPairForce<const D: usize> {
+    /// The fluid particle's and the wall particle's indices.
+    pub fluid: usize,
+    pub wall: usize,
+    pub total: Vector<D>,
+    pub pressure: Vector<D>,
 }
 
 /// What one evaluation of the pair loop did.
@@ -219,6 +234,32 @@ where
             interactions: fluid + walls,
             gathered,
         }
+    }
+
+    fn wall_pair_forces(&self, particles: &Particles<D>, neighbours: Neighbours<'_, D>, n_fluid: usize) -> Vec<WallPairForce<D>> {
+        let mut scratch = Scratch::default();
+        let f = Fields::new(particles, &mut scratch);
+        (0..n_fluid)
+            .into_par_iter()
+            .with_min_len(256)
+            .flat_map_iter(|a| {
+                let (va, side_a) = (f.vel[a], f.side(a));
+                let mut out = Vec::new();
+                neighbours.for_each(a, f.pos, |b, r_ab, r2| {
+                    if b >= n_fluid {
+                        let pair = self.pair(r_ab, r2, va - f.vel[b], side_a, f.side(b));
+                        let (_, k) = self.one_sided(&f, a, b, &pair, true);
+                        out.push(WallPairForce {
+                            fluid: a,
+                            wall: b,
+                            total: -k * f.mass[a],
+                            pressure: pair.grad * ((f.p_rho2[a] + f.p_rho2[b]) * f.mass[a] * f.mass[b]),
+                        });
+                    }
+                });
+                out
+            })
+            .collect()
     }
 }
 

@@ -227,18 +227,25 @@ impl<const D: usize, S: Surface<D>, M: Displacement<D>> Backstop<D, S, M> {
     /// Adds the repulsion on a fluid particle at `x` at time `t` to its acceleration `a`.
     #[inline]
     pub fn add(&self, x: &Vector<D>, t: f64, a: &mut Vector<D>) {
+        self.each(x, t, |_, push| *a += push);
+    }
+
+    /// Calls `f(k, acceleration)` for each wall k that pushes a fluid particle at `x` at time
+    /// `t`: the planes in order, then the solids.
+    #[inline]
+    pub fn each(&self, x: &Vector<D>, t: f64, mut f: impl FnMut(usize, Vector<D>)) {
         let placed = |m: &Option<M>| m.as_ref().map_or(*x, |m| x - m.displacement(t));
-        for (w, m) in &self.planes {
+        for (k, (w, m)) in self.planes.iter().enumerate() {
             let d = w.distance(&placed(m));
             if d < self.range {
-                *a += w.normal * self.push(d);
+                f(k, w.normal * self.push(d));
             }
         }
-        for (s, m) in &self.solids {
+        for (k, (s, m)) in self.solids.iter().enumerate() {
             let y = placed(m);
             let d = s.distance(&y);
             if d.abs() < self.range {
-                *a += s.outward(&y) * self.push(d);
+                f(self.planes.len() + k, s.outward(&y) * self.push(d));
             }
         }
     }
@@ -307,7 +314,7 @@ mod tests {
 
     #[test]
     fn the_backstop_acts_only_near_a_wall_and_stops_what_comes_at_it() {
-        let b = Backstop::<2, crate::scene::shapes::Shape<2>, crate::scene::boundaries::Motion<2>> {
+        let b = Backstop::<2, crate::scene::boundaries::WallSurface<2>, crate::scene::boundaries::Motion<2>> {
             planes: vec![(floor(), None)],
             solids: Vec::new(),
             range: 0.25,

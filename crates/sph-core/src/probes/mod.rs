@@ -6,7 +6,9 @@
 //! - `gauge`: the free-surface level along a segment sampled every Δx/4
 //!   ([`interpolate::level`]);
 //! - `front`, `column_height`: a block's surge front and residual height ([`Column`]), one
-//!   probe or both ([`Probe::column`], what the Martin & Moyce reference samples).
+//!   probe or both ([`Probe::column`], what the Martin & Moyce reference samples);
+//! - `force`: the force and moment of the fluid on a boundary or one of its faces
+//!   ([`force::Loads`]).
 //!
 //! Each probe records a [`Series`]: the times of its samples and one column per field and
 //! point (`p`, `u_x` at a point; `p_0`, `u_x_3` along a line). Samples are taken at the start
@@ -15,6 +17,7 @@
 //! ([`Series::averaged`]); the samples themselves are what a checkpoint keeps.
 
 pub mod compare;
+pub mod force;
 pub mod interpolate;
 
 use std::borrow::Cow;
@@ -130,6 +133,8 @@ enum Measure<const D: usize> {
     Level { axis: usize },
     /// A block's front and height, as `fields` lists them.
     Column(Column),
+    /// The load on a boundary.
+    Force(force::Target<D>),
 }
 
 /// A built probe.
@@ -159,6 +164,14 @@ impl<const D: usize> Probe<D> {
                         columns.extend((0..n).map(|i| format!("u_{axis}{}", suffix(i))));
                     }
                 }
+                ProbeField::Force | ProbeField::PressureForce | ProbeField::ViscousForce => {
+                    let stem = ["f", "fp", "fv"][[ProbeField::Force, ProbeField::PressureForce, ProbeField::ViscousForce]
+                        .iter()
+                        .position(|g| g == f)
+                        .unwrap_or(0)];
+                    columns.extend(AXES.iter().take(D).map(|axis| format!("{stem}_{axis}")));
+                }
+                ProbeField::Moment => columns.extend(AXES[if D == 3 { 0 } else { 2 }..].iter().map(|axis| format!("m_{axis}"))),
                 _ => columns.extend((0..n).map(|i| format!("{}{}", f.name(), suffix(i)))),
             }
         }
@@ -197,9 +210,30 @@ impl<const D: usize> Probe<D> {
         }
     }
 
-    /// Samples now; `grid` must hold the particles' cells.
-    fn sample(&mut self, kernel: &Smoothing<D>, particles: &Particles<D>, grid: &Grid<D>, n_fluid: usize, t: f64) {
+    /// Samples now; `grid` must hold the particles' cells, `loads` the boundaries' loads if
+    /// it weighs one.
+    fn sample(
+        &mut self,
+        kernel: &Smoothing<D>,
+        particles: &Particles<D>,
+        grid: &Grid<D>,
+        n_fluid: usize,
+        loads: Option<&force::Loads<D>>,
+        t: f64,
+    ) {
         let row: Vec<f64> = match &self.measure {
+            Measure::Force(target) => {
+                let (f, fp, fv, m) = loads.map_or_else(force::Loads::none, |l| l.on(target));
+                self.fields
+                    .iter()
+                    .flat_map(|field| match field {
+                        ProbeField::Force => f.as_slice().to_vec(),
+                        ProbeField::PressureForce => fp.as_slice().to_vec(),
+                        ProbeField::ViscousForce => fv.as_slice().to_vec(),
+                        _ => m.clone(),
+                    })
+                    .collect()
+            }
             Measure::Fields | Measure::Wall { .. } => {
                 let readings: Vec<_> = match &self.measure {
                     Measure::Wall { from, gravity } => {
@@ -254,7 +288,7 @@ impl<const D: usize> Probe<D> {
         match self.measure {
             Measure::Fields | Measure::Wall { .. } => row.iter().any(|v| v.is_nan()),
             Measure::Level { axis } => row[0] == self.points[0][axis],
-            Measure::Column(_) => false,
+            Measure::Column(_) | Measure::Force(_) => false,
         }
     }
 
@@ -290,11 +324,17 @@ impl<const D: usize> Probes<D> {
         self.list.iter().any(|p| p.due(t))
     }
 
-    /// Samples the probes that are due at `t`; `grid` must hold the particles' cells.
-    pub fn sample(&mut self, particles: &Particles<D>, grid: &Grid<D>, n_fluid: usize, t: f64) {
+    /// Samples the probes that are due at `t`; `grid` must hold the particles' cells, `loads`
+    /// the boundaries' loads where [`Self::weighs`] says a probe needs them.
+    pub fn sample(&mut self, particles: &Particles<D>, grid: &Grid<D>, n_fluid: usize, loads: Option<&force::Loads<D>>, t: f64) {
         for p in self.list.iter_mut().filter(|p| p.due(t)) {
-            p.sample(&self.kernel, particles, grid, n_fluid, t);
+            p.sample(&self.kernel, particles, grid, n_fluid, loads, t);
         }
+    }
+
+    /// Whether a force probe is due at `t`.
+    pub fn weighs(&self, t: f64) -> bool {
+        self.list.iter().any(|p| matches!(p.measure, Measure::Force(_)) && p.due(t))
     }
 
     /// The series the probes write ([`Probe::output`]).
@@ -361,6 +401,7 @@ pub fn build<const D: usize>(
                 (segment(a, b, n), Measure::Level { axis: (b - a).iamax() })
             }
             ProbeKind::Front | ProbeKind::ColumnHeight => (Vec::new(), Measure::Column(column(case, name, t, boundaries, gravity)?)),
+            ProbeKind::Force => (Vec::new(), Measure::Force(target(t, boundaries))),
         };
         let key = if t.kind == ProbeKind::Point { "at" } else { "from" };
         for x in &points {
@@ -382,7 +423,7 @@ pub fn build<const D: usize>(
             }
         }
         let columns = match t.kind {
-            ProbeKind::Point => Probe::<D>::columns(&fields, 1, false),
+            ProbeKind::Point | ProbeKind::Force => Probe::<D>::columns(&fields, 1, false),
             ProbeKind::Line => Probe::<D>::columns(&fields, points.len(), true),
             _ => fields.iter().map(|f| f.name().to_string()).collect(),
         };
@@ -421,6 +462,27 @@ fn wall_sensor<const D: usize>(x: &Vector<D>, boundaries: &[Boundary<D>], dx: f6
     Some((on, from))
 }
 
+/// What a checked force probe weighs: its boundary's index, the plane of its face (a
+/// container's face planes come first, in boundary order, then in face order), its point.
+fn target<const D: usize>(t: &ProbeTable, boundaries: &[Boundary<D>]) -> force::Target<D> {
+    let name = t.boundary.as_deref().unwrap_or_default();
+    let boundary = boundaries.iter().position(|b| b.name == name).unwrap_or(0);
+    let offset: usize = boundaries[..boundary].iter().map(|b| b.faces.len()).sum();
+    let plane = t.face.as_deref().and_then(|f| {
+        let i = crate::config::FACES.iter().position(|n| *n == f)?;
+        let at = boundaries[boundary]
+            .faces
+            .iter()
+            .position(|g| g.axis == i / 2 && g.upper == (i % 2 == 1))?;
+        Some((offset + at) as u32)
+    });
+    let about = t
+        .about
+        .as_deref()
+        .map_or_else(Vector::zeros, |c| Vector::<D>::from_iterator(c.iter().copied()));
+    force::Target { boundary, plane, about }
+}
+
 /// `n` points evenly spaced from `a` to `b`, both included.
 fn segment<const D: usize>(a: Vector<D>, b: Vector<D>, n: usize) -> Vec<Vector<D>> {
     (0..n).map(|i| a + (b - a) * (i as f64 / (n - 1).max(1) as f64)).collect()
@@ -436,7 +498,7 @@ fn column<const D: usize>(
 ) -> Result<Column> {
     let at = format!("probes.{name}");
     let block = t.block.clone().unwrap_or_default();
-    let Shape::Box { lo, hi } = Shape::<D>::from_keys(&case.blocks[&block].shape) else {
+    let Some(Shape::Box { lo, hi }) = Shape::<D>::from_keys(&case.blocks[&block].shape) else {
         return Err(Error::invalid(
             &format!("{at}.block"),
             format!("\"{block}\""),

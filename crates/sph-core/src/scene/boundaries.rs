@@ -3,8 +3,11 @@
 //! independent things; the wall model is chosen in [`super::build`]).
 //!
 //! A container is a box whose listed faces carry walls, the fluid inside; its wall material is
-//! the slab of thickness `depth` behind each walled face (corners included). A solid is an
-//! obstacle: its wall material is the shape itself, the fluid outside.
+//! the slab of thickness `depth` behind each walled face (corners included). A model (a mesh or
+//! a polygon) can be a container too: its wall material is what lies outside its surface within
+//! `depth` of it along every axis (the points x whose cube |y − x|∞ ≤ depth meets the surface,
+//! as a box's slabs and corners are). A solid is an obstacle: its wall material is the shape
+//! itself to `depth` under its surface, the fluid outside.
 
 use std::f64::consts::PI;
 
@@ -69,12 +72,50 @@ pub enum WallPlane<const D: usize> {
     Tangent(Plane<D>),
 }
 
+/// A boundary's surface as the backstop sees it: a solid's, or a model container's turned
+/// inside out (its fluid inside), so that the distance is positive on the fluid's side.
+#[derive(Clone, Debug)]
+pub struct WallSurface<const D: usize> {
+    pub shape: Shape<D>,
+    pub inside_out: bool,
+    /// How far the distance is exact (the wall thickness; the backstop acts much nearer).
+    pub reach: f64,
+}
+
+impl<const D: usize> WallSurface<D> {
+    /// The surface of a boundary whose walls are not a box's flat faces.
+    pub fn of(b: &Boundary<D>) -> Option<Self> {
+        (!b.flat()).then(|| Self {
+            shape: b.shape.clone(),
+            inside_out: !b.solid(),
+            reach: b.depth,
+        })
+    }
+
+    fn sign(&self) -> f64 {
+        if self.inside_out { -1.0 } else { 1.0 }
+    }
+}
+
+impl<const D: usize> crate::physics::walls::Surface<D> for WallSurface<D> {
+    fn distance(&self, x: &Vector<D>) -> f64 {
+        self.sign() * self.shape.distance_within(x, self.reach)
+    }
+
+    fn outward(&self, x: &Vector<D>) -> Vector<D> {
+        self.shape.nearest(x).0 * self.sign()
+    }
+}
+
 /// A boundary of the scene.
 #[derive(Clone, Debug)]
 pub struct Boundary<const D: usize> {
     pub name: String,
     pub shape: Shape<D>,
-    /// A container's walled faces in the order the case lists them; empty for a solid.
+    /// An obstacle (fluid outside), not a container (fluid inside).
+    pub solid: bool,
+    /// A box container's walled faces in the order the case lists them; empty for a solid or
+    /// a model.
     pub faces: Vec<Face>,
     /// The velocity the fluid sees at a wall whose particles stay (zero at rest).
     pub velocity: Vector<D>,
@@ -90,9 +131,11 @@ fn vector<const D: usize>(v: &[f64]) -> Vector<D> {
 }
 
 impl<const D: usize> Boundary<D> {
-    /// The boundary a checked case table describes, its wall material `depth` thick.
-    pub fn new(name: &str, table: &config::Boundary, depth: f64, periodic: [bool; D]) -> Self {
+    /// The boundary a checked case table describes, of `shape`, its wall material `depth`
+    /// thick.
+    pub fn new(name: &str, table: &config::Boundary, shape: Shape<D>, depth: f64, periodic: [bool; D]) -> Self {
         let faces = match (&table.faces, table.solid) {
+            _ if !matches!(shape, Shape::Box { .. }) => Vec::new(),
             (_, true) => Vec::new(),
             (Some(names), false) => names.iter().map(|n| face(FACES.iter().position(|f| f == n).unwrap_or(0))).collect(),
             (None, false) => (0..2 * D).map(face).collect(),
@@ -108,7 +151,8 @@ impl<const D: usize> Boundary<D> {
         });
         Self {
             name: name.to_string(),
-            shape: Shape::from_keys(&table.shape),
+            shape,
+            solid: table.solid,
             faces,
             velocity: table.velocity.as_deref().map_or_else(Vector::zeros, vector),
             motion,
@@ -119,7 +163,17 @@ impl<const D: usize> Boundary<D> {
 
     /// Whether this is an obstacle (walls all round, fluid outside).
     pub fn solid(&self) -> bool {
-        self.faces.is_empty()
+        self.solid
+    }
+
+    /// Whether this is a container with the fluid inside a model's surface.
+    pub fn model_container(&self) -> bool {
+        !self.solid && self.faces.is_empty()
+    }
+
+    /// Whether its walls are flat faces of a box (a box container's).
+    pub fn flat(&self) -> bool {
+        !self.faces.is_empty()
     }
 
     /// The velocity of the wall at time `t`: its motion's, else the sliding velocity.
@@ -162,9 +216,12 @@ impl<const D: usize> Boundary<D> {
     }
 
     /// The distance of `x` from the wall surface at time 0, positive on the fluid side.
+    /// (Exact within twice the wall thickness of the surface, at least that far beyond.)
     pub fn clearance(&self, x: &Vector<D>) -> f64 {
         if self.solid() {
-            self.shape.distance(x)
+            self.shape.distance_within(x, 2.0 * self.depth)
+        } else if self.model_container() {
+            -self.shape.distance_within(x, 2.0 * self.depth)
         } else {
             // each face plane's distance (x − point) · normal, without building the planes
             let (lo, hi) = self.corners();
@@ -192,10 +249,11 @@ impl<const D: usize> Boundary<D> {
     /// their extent (a container's faces, a solid's surface): for each the point nearest `x` and
     /// the normal into the fluid there.
     pub fn surfaces_near(&self, x: &Vector<D>, tol: f64) -> Vec<(Vector<D>, Vector<D>)> {
-        if self.solid() {
+        if !self.flat() {
             let (normal, on) = self.shape.nearest(x);
+            let into_fluid = if self.solid { normal } else { -normal };
             return if self.shape.distance(x).abs() <= tol {
-                vec![(on, normal)]
+                vec![(on, into_fluid)]
             } else {
                 Vec::new()
             };
@@ -213,15 +271,24 @@ impl<const D: usize> Boundary<D> {
             .collect()
     }
 
-    /// How deep `x` lies in the wall material at time `t`, if it does.
+    /// How deep `x` lies in the wall material at time `t`, if it does (for a model, within
+    /// twice the wall thickness of its surface: a particle that passes its surface is found
+    /// there).
     pub fn depth_inside(&self, x: &Vector<D>, t: f64) -> Option<f64> {
         let x = self.motion.map_or(*x, |m| x - m.displacement(t));
-        let depth = -self.clearance(&x);
+        let depth = match (&self.shape, self.solid) {
+            (Shape::Mesh(m), true) => -m.distance_near(&x, 2.0 * self.depth)?,
+            (Shape::Mesh(m), false) => m.distance_near(&x, 2.0 * self.depth)?,
+            _ => -self.clearance(&x),
+        };
         if depth <= 0.0 {
             return None;
         }
         if self.solid() {
             return Some(depth);
+        }
+        if let (true, Shape::Mesh(m)) = (self.model_container(), &self.shape) {
+            return m.cube_meets_surface(&x, self.depth).then_some(depth);
         }
         let (lo, hi) = self.walled_box();
         (0..D)
@@ -239,12 +306,32 @@ impl<const D: usize> Boundary<D> {
             let (lo, hi) = self.shape.bounds();
             return lattice_over(&lo, &hi, dx, origin)
                 .filter(|x| {
-                    let d = self.shape.distance(x);
+                    let d = self.shape.distance_within(x, 2.0 * self.depth);
                     d < 0.0 && d >= -self.depth
                 })
                 .map(|x| {
                     let (normal, point) = self.shape.nearest(&x);
                     (x, WallPlane::Tangent(Plane { point, normal, velocity }))
+                })
+                .collect();
+        }
+        if let (true, Shape::Mesh(m)) = (self.model_container(), &self.shape) {
+            // the lattice anchored `depth` below the model's lowest corner, as a box's
+            let (lo, hi) = m.bounds();
+            let (a, b) = (lo.add_scalar(-self.depth), hi.add_scalar(self.depth));
+            return lattice_over(&a, &b, dx, &a)
+                // a point whose cube meets the surface lies within depth √D < 2 depth of it
+                .filter(|x| m.cube_meets_surface(x, self.depth) && m.distance_within(x, 2.0 * self.depth) > 0.0)
+                .map(|x| {
+                    let (normal, point) = m.nearest(&x);
+                    (
+                        x,
+                        WallPlane::Tangent(Plane {
+                            point,
+                            normal: -normal,
+                            velocity,
+                        }),
+                    )
                 })
                 .collect();
         }
@@ -297,7 +384,7 @@ impl<const D: usize> Boundary<D> {
         let (lo, hi) = self.corners();
         let side = |k: usize| hi[k] - lo[k] + if self.solid() || self.periodic[k] { 0.0 } else { 2.0 * self.depth };
         let slab = |axis: usize| (0..D).map(|k| if k == axis { self.depth } else { side(k) }).product::<f64>();
-        let volume = if self.solid() {
+        let volume = if !self.flat() {
             let whole: f64 = (0..D).map(side).product();
             whole.min((0..D).map(|k| 2.0 * slab(k)).sum())
         } else {
@@ -309,7 +396,7 @@ impl<const D: usize> Boundary<D> {
     /// Points on the wall surface `step` apart (the Lennard-Jones wall points): on each walled
     /// face of a container, spanning its box, or spread over a solid's surface.
     pub fn surface_points(&self, step: f64) -> Vec<Vector<D>> {
-        if self.solid() {
+        if !self.flat() {
             return self.shape.surface_points(step);
         }
         let (lo, hi) = self.corners();
@@ -323,10 +410,12 @@ impl<const D: usize> Boundary<D> {
 /// Whether a container among `boundaries` has a walled face across `axis` within `tol` of the
 /// coordinate `at`, its upper face on that axis if `upper`.
 pub fn walled_at<const D: usize>(boundaries: &[Boundary<D>], axis: usize, at: f64, upper: bool, tol: f64) -> bool {
-    boundaries.iter().any(|b| {
-        b.faces
+    boundaries.iter().any(|b| match &b.shape {
+        Shape::Mesh(m) if b.model_container() => m.has_flat_face(axis, at, upper, tol),
+        _ => b
+            .faces
             .iter()
-            .any(|f| f.axis == axis && f.upper == upper && (b.face_plane(*f).point[axis] - at).abs() < tol)
+            .any(|f| f.axis == axis && f.upper == upper && (b.face_plane(*f).point[axis] - at).abs() < tol),
     })
 }
 
@@ -344,7 +433,7 @@ mod tests {
     fn tank() -> Boundary<2> {
         let table: config::Boundary =
             toml::from_str("shape = \"box\"\nmin = [0.0, 0.0]\nmax = [4.0, 2.0]\nfaces = [\"-y\", \"-x\", \"+x\"]").unwrap();
-        Boundary::new("tank", &table, 0.75, [false; 2])
+        Boundary::new("tank", &table, Shape::from_keys(&table.shape).expect("a box"), 0.75, [false; 2])
     }
 
     #[test]
@@ -374,7 +463,7 @@ mod tests {
             "shape = \"sphere\"\ncentre = [1.0, 1.0]\nradius = 0.5\nsolid = true\nmotion = { kind = \"translate\", velocity = [1.0, 0.0] }",
         )
         .unwrap();
-        let b = Boundary::<2>::new("disc", &table, 0.2, [false; 2]);
+        let b = Boundary::<2>::new("disc", &table, Shape::from_keys(&table.shape).expect("a disc"), 0.2, [false; 2]);
         let walls = b.wall_particles(0.05, &Vector::zeros());
         assert!(!walls.is_empty());
         for (x, plane) in &walls {

@@ -179,7 +179,7 @@ mod tests {
         let b = block(
             "shape = \"box\"\nmin = [0.0, 0.0]\nmax = [1.0, 1.0]\nvelocity = { field = \"taylor_green\", amplitude = 2.0, wavelength = 1.0 }\npressure = \"field\"",
         );
-        let shape = Shape::from_keys(&b.shape);
+        let shape = Shape::from_keys(&b.shape).expect("a box");
         let f = BlockFields::<2>::new(&b, &shape, 1000.0, None);
         let (x, e) = (Vector::<2>::new(0.3, 0.7), 1e-5);
         let d = |i: usize| {
@@ -202,12 +202,12 @@ mod tests {
     #[test]
     fn hydrostatic_pressure_grows_with_depth_below_the_top() {
         let b = block("shape = \"box\"\nmin = [0.0, 0.0]\nmax = [1.0, 2.0]\npressure = \"hydrostatic\"");
-        let shape = Shape::from_keys(&b.shape);
+        let shape = Shape::from_keys(&b.shape).expect("a box");
         let f = BlockFields::<2>::new(&b, &shape, 1000.0, Some(Vector::<2>::new(0.0, -10.0)));
         assert_eq!(f.pressure(&Vector::<2>::new(0.5, 0.5)), 15000.0);
         assert_eq!(f.pressure(&Vector::<2>::new(0.5, 2.5)), 0.0);
         let p = block("shape = \"box\"\nmin = [0.0, 0.0]\nmax = [1.0, 2.0]\nvelocity = { field = \"poiseuille\", amplitude = 1.5 }");
-        let f = BlockFields::<2>::new(&p, &Shape::from_keys(&p.shape), 1000.0, None);
+        let f = BlockFields::<2>::new(&p, &Shape::from_keys(&p.shape).expect("a box"), 1000.0, None);
         assert_eq!(f.velocity(&Vector::<2>::new(0.3, 1.0)), Vector::<2>::new(1.5, 0.0));
     }
 }

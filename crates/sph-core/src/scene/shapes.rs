@@ -4,15 +4,19 @@
 //! The signed distance φ(x) is negative inside, positive outside and exact (the Euclidean
 //! distance to the surface): for a box with centre c and half-widths w, q = |x − c| − w,
 //! φ = |max(q, 0)| + min(maxₖ qₖ, 0); for a sphere φ = |x − c| − R; for a cylinder the box
-//! formula in the two coordinates (radial |x⊥| − R, axial |xₐ − cₐ| − L/2).
+//! formula in the two coordinates (radial |x⊥| − R, axial |xₐ − cₐ| − L/2); for a model (a
+//! mesh, a polygon) the distance to its nearest face, signed by its pseudonormal
+//! ([`super::mesh`]).
 
 use std::f64::consts::PI;
+use std::sync::Arc;
 
+use super::mesh::Mesh;
 use crate::config::{ShapeKeys, ShapeKind, axis_index};
 use crate::particles::Vector;
 
 /// A shape in `D` dimensions.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum Shape<const D: usize> {
     Box {
         lo: Vector<D>,
@@ -28,6 +32,8 @@ pub enum Shape<const D: usize> {
         axis: usize,
         half_length: f64,
     },
+    /// A closed surface: triangles in 3D, an outline in 2D.
+    Mesh(Arc<Mesh<D>>),
 }
 
 fn vector<const D: usize>(v: &Option<Vec<f64>>) -> Vector<D> {
@@ -47,20 +53,12 @@ fn combine(q: &[f64]) -> f64 {
     outside + q.iter().copied().fold(f64::NEG_INFINITY, f64::max).min(0.0)
 }
 
-impl<const D: usize> crate::physics::walls::Surface<D> for Shape<D> {
-    fn distance(&self, x: &Vector<D>) -> f64 {
-        Shape::distance(self, x)
-    }
-
-    fn outward(&self, x: &Vector<D>) -> Vector<D> {
-        self.nearest(x).0
-    }
-}
-
 impl<const D: usize> Shape<D> {
-    /// The shape of checked keys.
-    pub fn from_keys(keys: &ShapeKeys) -> Self {
-        match keys.shape {
+    /// The shape of checked keys made from numbers; `None` for a model, which is read
+    /// ([`super::models::load`]).
+    pub fn from_keys(keys: &ShapeKeys) -> Option<Self> {
+        Some(match keys.shape {
+            ShapeKind::Mesh | ShapeKind::Polygon => return None,
             ShapeKind::Box => Self::Box {
                 lo: vector(&keys.min),
                 hi: vector(&keys.max),
@@ -75,7 +73,7 @@ impl<const D: usize> Shape<D> {
                 axis: keys.axis.as_deref().and_then(|a| axis_index("", a, D).ok()).unwrap_or(0),
                 half_length: 0.5 * keys.length.unwrap_or(0.0),
             },
-        }
+        })
     }
 
     /// Which shape it is.
@@ -84,12 +82,15 @@ impl<const D: usize> Shape<D> {
             Self::Box { .. } => ShapeKind::Box,
             Self::Sphere { .. } => ShapeKind::Sphere,
             Self::Cylinder { .. } => ShapeKind::Cylinder,
+            Self::Mesh(_) if D == 3 => ShapeKind::Mesh,
+            Self::Mesh(_) => ShapeKind::Polygon,
         }
     }
 
     /// The bounding box.
     pub fn bounds(&self) -> (Vector<D>, Vector<D>) {
         match *self {
+            Self::Mesh(ref m) => m.bounds(),
             Self::Box { lo, hi } => (lo, hi),
             Self::Sphere { centre, radius } => (centre.add_scalar(-radius), centre.add_scalar(radius)),
             Self::Cylinder {
@@ -116,6 +117,7 @@ impl<const D: usize> Shape<D> {
     /// The signed distance to the surface, negative inside.
     pub fn distance(&self, x: &Vector<D>) -> f64 {
         match *self {
+            Self::Mesh(ref m) => m.distance(x),
             Self::Box { lo, hi } => {
                 let q: [f64; D] = std::array::from_fn(|k| (x[k] - 0.5 * (lo[k] + hi[k])).abs() - 0.5 * (hi[k] - lo[k]));
                 combine(&q)
@@ -133,14 +135,27 @@ impl<const D: usize> Shape<D> {
         }
     }
 
+    /// The signed distance where it is less than `r` in magnitude, else a value at least r in
+    /// magnitude with its sign (a model's search for the nearest face stops at r).
+    pub fn distance_within(&self, x: &Vector<D>, r: f64) -> f64 {
+        match self {
+            Self::Mesh(m) => m.distance_within(x, r),
+            _ => self.distance(x),
+        }
+    }
+
     /// Whether `x` lies inside (on the surface counts as outside).
     pub fn contains(&self, x: &Vector<D>) -> bool {
-        self.distance(x) < 0.0
+        match self {
+            Self::Mesh(m) => m.contains(x),
+            _ => self.distance(x) < 0.0,
+        }
     }
 
     /// The outward unit normal of the surface at the point nearest `x`, and that point.
     pub fn nearest(&self, x: &Vector<D>) -> (Vector<D>, Vector<D>) {
         match *self {
+            Self::Mesh(ref m) => m.nearest(x),
             Self::Box { lo, hi } => {
                 let inside = (0..D).all(|k| x[k] > lo[k] && x[k] < hi[k]);
                 if inside {
@@ -194,6 +209,7 @@ impl<const D: usize> Shape<D> {
     /// Points spread over the surface about `step` apart.
     pub fn surface_points(&self, step: f64) -> Vec<Vector<D>> {
         match *self {
+            Self::Mesh(ref m) => m.surface_points(step),
             Self::Box { lo, hi } => (0..D)
                 .flat_map(|k| [lo[k], hi[k]].map(|at| (k, at)))
                 .flat_map(|(k, at)| face_points(lo, hi, k, at, step))
