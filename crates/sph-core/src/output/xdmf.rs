@@ -1,6 +1,6 @@
 //! The XDMF file beside `snapshots.h5`: a temporal collection of Polyvertex grids, one per
-//! `Step#N`, the surface of each model boundary (a Triangle or Polyline grid, a temporal
-//! collection of them where it moves), and the background grid as a CoRectMesh with
+//! `Step#N`, the surface of each model boundary (a temporal collection of Triangle or Polyline
+//! grids, on the same vertices where it keeps its place), and the background grid as a CoRectMesh with
 //! cell-centred averages, so that ParaView and VisIt open the whole series.
 //!
 //! ParaView 5.11's Xdmf3 readers (`Xdmf3ReaderS`, `Xdmf3ReaderT`) read neither an `X_Y` or
@@ -152,11 +152,9 @@ pub fn text(d: &Description) -> String {
     x += "    </Grid>\n";
     for f in d.surfaces {
         let topology = if f.nodes == 3 { "Triangle" } else { "Polyline" };
-        let grid = |x: &mut String, indent: &str, name: &str, time: Option<f64>, vertices: &str| {
+        let grid = |x: &mut String, indent: &str, name: &str, time: f64, vertices: &str| {
             let _ = writeln!(x, "{indent}<Grid Name=\"{name}\" GridType=\"Uniform\">");
-            if let Some(t) = time {
-                let _ = writeln!(x, "{indent}  <Time Value=\"{t:e}\"/>");
-            }
+            let _ = writeln!(x, "{indent}  <Time Value=\"{time:e}\"/>");
             let _ = writeln!(
                 x,
                 "{indent}  <Topology TopologyType=\"{topology}\" NumberOfElements=\"{}\" NodesPerElement=\"{}\">",
@@ -174,26 +172,21 @@ pub fn text(d: &Description) -> String {
             item(x, &format!("{indent}    "), &format!("{} 3", f.vertices), Number::F64, vertices);
             let _ = writeln!(x, "{indent}  </Geometry>\n{indent}</Grid>");
         };
-        if f.moves {
-            let _ = writeln!(
-                x,
-                "    <Grid Name=\"{}\" GridType=\"Collection\" CollectionType=\"Temporal\">",
-                f.name
-            );
-            for (step, &(time, _)) in d.steps.iter().enumerate() {
-                let vertices = format!("/{GROUP}/Step#{step}/{}", surface_vertices(f.name, true));
-                grid(&mut x, "      ", &format!("{}#{step}", f.name), Some(time), &vertices);
-            }
-            x += "    </Grid>\n";
-        } else {
-            grid(
-                &mut x,
-                "    ",
-                f.name,
-                None,
-                &format!("/{GROUP}/{}", surface_vertices(f.name, false)),
-            );
+        // a temporal collection whether it moves or not: ParaView's Xdmf3 readers leave out a
+        // grid without a time beside a temporal collection
+        let _ = writeln!(
+            x,
+            "    <Grid Name=\"{}\" GridType=\"Collection\" CollectionType=\"Temporal\">",
+            f.name
+        );
+        for (step, &(time, _)) in d.steps.iter().enumerate() {
+            let vertices = match f.moves {
+                true => format!("/{GROUP}/Step#{step}/{}", surface_vertices(f.name, true)),
+                false => format!("/{GROUP}/{}", surface_vertices(f.name, false)),
+            };
+            grid(&mut x, "      ", &format!("{}#{step}", f.name), time, &vertices);
         }
+        x += "    </Grid>\n";
     }
     if let Some(g) = &d.grid {
         let reversed = |v: Vec<String>| v.into_iter().rev().collect::<Vec<_>>().join(" ");
