@@ -81,6 +81,7 @@ fn fill_blocks<const D: usize>(
         particles: Vec::new(),
         removed: 0,
     };
+    let mut clearances = fill::Clearances::new(boundaries.len(), *origin, dx);
     for (i, (name, shape, f)) in fields.iter().enumerate() {
         let points = fill::block_points(shape, dx, origin);
         if points.is_empty() {
@@ -98,10 +99,10 @@ fn fill_blocks<const D: usize>(
                     format!("overlaps block {other} (at {:?}): blocks may touch, not overlap", x.as_slice()),
                 ));
             }
-            if fill::overlaps_wall(&x, boundaries, cells, dx) {
+            if fill::overlaps_wall(&x, boundaries, cells, &mut clearances, dx) {
                 fluid.removed += 1;
             } else {
-                let x = fill::clear_of_solids(x, boundaries, cells, dx);
+                let x = fill::clear_of_solids(x, boundaries, cells, &mut clearances, dx);
                 fluid.particles.push((x, f.velocity(&x), f.pressure(&x)));
             }
         }

@@ -218,10 +218,16 @@ impl<const D: usize> Boundary<D> {
     /// The distance of `x` from the wall surface at time 0, positive on the fluid side.
     /// (Exact within twice the wall thickness of the surface, at least that far beyond.)
     pub fn clearance(&self, x: &Vector<D>) -> f64 {
+        self.clearance_within(x, 2.0 * self.depth)
+    }
+
+    /// [`Self::clearance`], exact within `r` of a solid's or a model's surface, at least r
+    /// beyond.
+    pub fn clearance_within(&self, x: &Vector<D>, r: f64) -> f64 {
         if self.solid() {
-            self.shape.distance_within(x, 2.0 * self.depth)
+            self.shape.distance_within(x, r)
         } else if self.model_container() {
-            -self.shape.distance_within(x, 2.0 * self.depth)
+            -self.shape.distance_within(x, r)
         } else {
             // each face plane's distance (x − point) · normal, without building the planes
             let (lo, hi) = self.corners();

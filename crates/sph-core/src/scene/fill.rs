@@ -1,5 +1,7 @@
 //! Fluid blocks on the particle lattice, and the fluid removed where it overlaps a wall.
 
+use std::collections::HashMap;
+
 use super::boundaries::Boundary;
 use super::mesh::Mesh;
 use super::shapes::{Shape, lattice, lattice_numbers, lattice_over, lattice_point};
@@ -116,13 +118,64 @@ impl<const D: usize> WallCells<D> {
     }
 }
 
+/// The clearances of points from the model boundaries, decided by coarse cells of 4 Δx where
+/// they can be: a cell whose centre lies farther from the surface than its half-diagonal plus
+/// the reach asked for holds points all beyond that reach on the same side (the distance is
+/// 1-Lipschitz), so that only the points of cells the surface passes near are looked at one by
+/// one (a point deep in a large model is near no face, and its side costs a winding number).
+pub struct Clearances<const D: usize> {
+    origin: Vector<D>,
+    dx: f64,
+    cells: Vec<HashMap<[i64; D], f64>>,
+}
+
+impl<const D: usize> Clearances<D> {
+    /// For `n` boundaries, the cells anchored at `origin`.
+    pub fn new(n: usize, origin: Vector<D>, dx: f64) -> Self {
+        Self {
+            origin,
+            dx,
+            cells: vec![HashMap::new(); n],
+        }
+    }
+
+    /// The clearance of `x` from boundary `b` (number `i`): exact within `reach` of its
+    /// surface, else a value beyond `reach` on the same side.
+    pub fn of(&mut self, i: usize, b: &Boundary<D>, x: &Vector<D>, reach: f64) -> f64 {
+        if !matches!(b.shape, Shape::Mesh(_)) {
+            return b.clearance(x);
+        }
+        let cell = 4.0 * self.dx;
+        let key: [i64; D] = std::array::from_fn(|k| ((x[k] - self.origin[k]) / cell).floor() as i64);
+        let half = 0.5 * cell * (D as f64).sqrt();
+        let centre = Vector::<D>::from_fn(|k, _| self.origin[k] + (key[k] as f64 + 0.5) * cell);
+        let at_centre = *self.cells[i]
+            .entry(key)
+            .or_insert_with(|| b.clearance_within(&centre, half + 2.0 * reach + self.dx));
+        if at_centre.abs() > half + reach {
+            at_centre.signum() * (at_centre.abs() - half)
+        } else {
+            b.clearance(x)
+        }
+    }
+}
+
 /// A fluid particle at `x` moved out to a quarter spacing from the surface of each solid
 /// whose wall particles `cells[i]` hold where it lies nearer (a lattice point just outside a
 /// curved surface), along the surface's normal: out of the backstop's range, which would push
 /// it at once.
-pub fn clear_of_solids<const D: usize>(mut x: Vector<D>, boundaries: &[Boundary<D>], cells: &[Option<WallCells<D>>], dx: f64) -> Vector<D> {
-    for (b, _) in boundaries.iter().zip(cells).filter(|(b, c)| b.solid() && c.is_some()) {
-        let d = b.clearance(&x);
+pub fn clear_of_solids<const D: usize>(
+    mut x: Vector<D>,
+    boundaries: &[Boundary<D>],
+    cells: &[Option<WallCells<D>>],
+    clearances: &mut Clearances<D>,
+    dx: f64,
+) -> Vector<D> {
+    for (i, b) in (0..boundaries.len())
+        .filter(|&i| boundaries[i].solid() && cells[i].is_some())
+        .map(|i| (i, &boundaries[i]))
+    {
+        let d = clearances.of(i, b, &x, 0.25 * dx);
         if (0.0..0.25 * dx).contains(&d) {
             let (normal, _) = b.shape.nearest(&x);
             x += normal * (0.25 * dx - d);
@@ -136,10 +189,19 @@ pub fn clear_of_solids<const D: usize>(mut x: Vector<D>, boundaries: &[Boundary<
 /// particles) in a cell that overlaps one of its wall particles' (so that the fluid and the
 /// solid's wall particles tile the lattice, and the fluid displaces the solid's volume); without
 /// wall particles, closer than half a spacing to the solid's surface.
-pub fn overlaps_wall<const D: usize>(x: &Vector<D>, boundaries: &[Boundary<D>], cells: &[Option<WallCells<D>>], dx: f64) -> bool {
-    boundaries.iter().zip(cells).any(|(b, c)| match c {
-        Some(c) if b.solid() => b.clearance(x) < 0.0 || c.overlaps(x),
-        _ => b.clearance(x) < 0.5 * dx * (1.0 - 1e-6),
+pub fn overlaps_wall<const D: usize>(
+    x: &Vector<D>,
+    boundaries: &[Boundary<D>],
+    cells: &[Option<WallCells<D>>],
+    clearances: &mut Clearances<D>,
+    dx: f64,
+) -> bool {
+    (0..boundaries.len()).any(|i| {
+        let b = &boundaries[i];
+        match &cells[i] {
+            Some(c) if b.solid() => clearances.of(i, b, x, 0.5 * dx) < 0.0 || c.overlaps(x),
+            _ => clearances.of(i, b, x, 0.5 * dx) < 0.5 * dx * (1.0 - 1e-6),
+        }
     })
 }
 
