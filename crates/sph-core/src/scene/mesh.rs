@@ -695,11 +695,14 @@ impl<const D: usize> Mesh<D> {
     }
 }
 
-impl Mesh<2> {
-    /// A closed outline from its vertices in order, either orientation: segment i joins point i to point i+1
-    /// (the last to the first), reversed if the shoelace area Σ (pᵢ×pᵢ₊₁)/2 is negative. A last point equal to
-    /// the first is dropped.
+impl<const D: usize> Mesh<D> {
+    /// A closed outline (D = 2) from its vertices in order, either orientation: segment i joins point i to
+    /// point i+1 (the last to the first), reversed if the shoelace area Σ (pᵢ×pᵢ₊₁)/2 is negative. A last point
+    /// equal to the first is dropped.
     pub fn polygon(points: &[Vector<2>]) -> Result<(Self, Vec<String>), String> {
+        if D != 2 {
+            return Err(format!("an outline is 2D, not {D}D"));
+        }
         let n = if points.len() > 1 && points.first() == points.last() {
             points.len() - 1
         } else {
@@ -710,9 +713,15 @@ impl Mesh<2> {
         }
         let area: f64 = (0..n).map(|i| perp_dot(&points[i], &points[(i + 1) % n])).sum();
         let faces = (0..n)
-            .map(|i| if area < 0.0 { [(i + 1) % n, i] } else { [i, (i + 1) % n] })
+            .map(|i| {
+                let segment = if area < 0.0 { [(i + 1) % n, i] } else { [i, (i + 1) % n] };
+                std::array::from_fn(|k| segment[k])
+            })
             .collect();
-        Self::new(points[..n].to_vec(), faces)
+        Self::new(
+            points[..n].iter().map(|p| Vector::<D>::from_iterator(p.iter().copied())).collect(),
+            faces,
+        )
     }
 }
 
@@ -1320,7 +1329,7 @@ pub(crate) mod tests {
         }
         let prism = build3((v, f)).unwrap();
         assert!((prism.volume() - 3.0).abs() < 1e-15);
-        let (outline, _) = Mesh::polygon(&l).unwrap();
+        let (outline, _) = Mesh::<2>::polygon(&l).unwrap();
         // the surfaces as unions of flat boxes
         let flat = |lo: [f64; 3], hi: [f64; 3]| (Vector::<3>::from(lo), Vector::<3>::from(hi));
         let mut faces3 = vec![flat([0.0, 0.0, 0.0], [2.0, 1.0, 0.0]), flat([0.0, 0.0, 0.0], [1.0, 2.0, 0.0])];
@@ -1581,8 +1590,8 @@ pub(crate) mod tests {
     fn square_outline_both_orientations() {
         let ccw = [v2(0.0, 0.0), v2(1.0, 0.0), v2(1.0, 0.75), v2(0.0, 0.75)];
         let cw: Vec<Vector<2>> = ccw.iter().rev().copied().collect();
-        let (a, _) = Mesh::polygon(&ccw).unwrap();
-        let (b, _) = Mesh::polygon(&cw).unwrap();
+        let (a, _) = Mesh::<2>::polygon(&ccw).unwrap();
+        let (b, _) = Mesh::<2>::polygon(&cw).unwrap();
         assert_eq!((a.volume(), b.volume()), (0.75, 0.75));
         assert_eq!(b.faces()[0], [1, 0]);
         let (lo, hi) = (v2(0.0, 0.0), v2(1.0, 0.75));
@@ -1601,7 +1610,7 @@ pub(crate) mod tests {
         }
         // a closing point equal to the first is dropped
         let closed: Vec<Vector<2>> = ccw.iter().chain(&ccw[..1]).copied().collect();
-        let (c, warnings) = Mesh::polygon(&closed).unwrap();
+        let (c, warnings) = Mesh::<2>::polygon(&closed).unwrap();
         assert!(warnings.is_empty() && c.faces().len() == 4);
         let points = c.surface_points(0.25);
         assert_eq!(points.len(), 4 + 3 + 2 + 3 + 2);
@@ -1612,7 +1621,7 @@ pub(crate) mod tests {
 
     #[test]
     fn sloped_outline() {
-        let (mesh, _) = Mesh::polygon(&[v2(0.0, 0.0), v2(2.0, 0.0), v2(0.0, 1.0)]).unwrap();
+        let (mesh, _) = Mesh::<2>::polygon(&[v2(0.0, 0.0), v2(2.0, 0.0), v2(0.0, 1.0)]).unwrap();
         let x = v2(1.0, 1.0);
         assert!((mesh.distance(&x) - 1.0 / 5f64.sqrt()).abs() < 1e-15);
         let (n, p) = mesh.nearest(&x);
@@ -1631,14 +1640,14 @@ pub(crate) mod tests {
 
     #[test]
     fn outline_errors() {
-        let e = Mesh::polygon(&[v2(0.0, 0.0), v2(1.0, 1.0), v2(1.0, 0.0), v2(0.0, 1.0)])
+        let e = Mesh::<2>::polygon(&[v2(0.0, 0.0), v2(1.0, 1.0), v2(1.0, 0.0), v2(0.0, 1.0)])
             .err()
             .unwrap();
         assert_eq!(
             e,
             "the outline crosses itself: segment 0 (0, 0)–(1, 1) crosses segment 2 (1, 0)–(0, 1) at (0.5, 0.5)"
         );
-        let e = Mesh::polygon(&[v2(0.0, 0.0), v2(2.0, 0.0), v2(1.0, 0.0)]).err().unwrap();
+        let e = Mesh::<2>::polygon(&[v2(0.0, 0.0), v2(2.0, 0.0), v2(1.0, 0.0)]).err().unwrap();
         assert_eq!(e, "the outline folds back on itself at (2, 0): segments 0 and 1 overlap");
         let square = vec![v2(0.0, 0.0), v2(1.0, 0.0), v2(1.0, 1.0), v2(0.0, 1.0)];
         let e = Mesh::new(square.clone(), vec![[0, 1], [1, 2], [2, 3]]).err().unwrap();
@@ -1652,7 +1661,7 @@ pub(crate) mod tests {
             "inconsistent orientation: segments 0 and 1 both end at (1, 0): one of them is reversed (1 segment in all disagrees with its neighbours)"
         );
         // a vertex touching another segment counts as crossing
-        let e = Mesh::polygon(&[v2(0.0, 0.0), v2(2.0, 0.0), v2(2.0, 2.0), v2(1.0, 0.0), v2(0.0, 2.0)])
+        let e = Mesh::<2>::polygon(&[v2(0.0, 0.0), v2(2.0, 0.0), v2(2.0, 2.0), v2(1.0, 0.0), v2(0.0, 2.0)])
             .err()
             .unwrap();
         assert!(
@@ -1660,7 +1669,7 @@ pub(crate) mod tests {
             "{e}"
         );
         assert_eq!(
-            Mesh::polygon(&square[..2]).err().unwrap(),
+            Mesh::<2>::polygon(&square[..2]).err().unwrap(),
             "an outline needs at least 3 points, not 2"
         );
         // a square with a clockwise square hole
@@ -1690,7 +1699,7 @@ pub(crate) mod tests {
                 )
             })
             .collect();
-        let (mesh, _) = Mesh::polygon(&points).unwrap();
+        let (mesh, _) = Mesh::<2>::polygon(&points).unwrap();
         let gap = r * (1.0 - (PI / n as f64).cos());
         for i in -50..=50 {
             for j in -50..=50 {
@@ -1763,7 +1772,7 @@ pub(crate) mod tests {
             .map(|i| v2((i as f64 * 2.0 * PI / 1e5).cos(), (i as f64 * 2.0 * PI / 1e5).sin()))
             .collect();
         let start = Instant::now();
-        let (outline, _) = Mesh::polygon(&circle).unwrap();
+        let (outline, _) = Mesh::<2>::polygon(&circle).unwrap();
         let outline_build = start.elapsed();
         assert!((outline.volume() - PI).abs() < 1e-8);
         println!(

@@ -388,7 +388,7 @@ mod tests {
                 Vector::<2>::new(0.0, 1.0)
             ]
         );
-        assert_eq!(Mesh::polygon(&points).unwrap().0.volume(), 1.0);
+        assert_eq!(Mesh::<2>::polygon(&points).unwrap().0.volume(), 1.0);
         let file = Temp::new("bad.csv", b"x,y\n0,0\n1,0,2\n");
         assert_eq!(read_outline(&file.0).err().unwrap(), "line 3: expected 2 values x,y, found 3");
         let file = Temp::new("typo.csv", b"0,0\n1,O\n");

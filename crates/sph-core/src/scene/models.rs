@@ -90,24 +90,31 @@ fn read<const D: usize>(keys: &ShapeKeys, at: &str, dir: Option<&Path>, warnings
         let what = file.as_ref().map_or_else(String::new, |p| format!("{}: ", p.display()));
         Error::invalid(&key, &value, format!("{what}{why}"))
     };
-    let (points, faces) = match (keys.shape, &file) {
+    let (mesh, notes) = match (keys.shape, &file) {
         (ShapeKind::Mesh, Some(path)) => {
             let (v, f) = read_model(path).map_err(fail)?;
-            (
-                v.iter().map(|x| Vector::<D>::from_iterator(x.iter().copied())).collect(),
-                f.iter().map(|f| std::array::from_fn(|k| f[k])).collect(),
-            )
+            let placed = v
+                .iter()
+                .map(|x| place(keys, &Vector::<D>::from_iterator(x.iter().copied())))
+                .collect();
+            Mesh::new(placed, f.iter().map(|f| std::array::from_fn(|k| f[k])).collect())
         }
         _ => {
             let outline: Vec<Vector<2>> = match &file {
                 Some(path) => read_outline(path).map_err(fail)?,
                 None => keys.vertices.iter().flatten().map(|p| Vector::<2>::new(p[0], p[1])).collect(),
             };
-            outline_faces::<D>(&outline)
+            let placed: Vec<Vector<2>> = outline
+                .iter()
+                .map(|p| {
+                    let y = place(keys, &Vector::<D>::from_iterator(p.iter().copied()));
+                    Vector::<2>::new(y[0], y[1])
+                })
+                .collect();
+            Mesh::polygon(&placed)
         }
-    };
-    let placed: Vec<Vector<D>> = points.iter().map(|x| place(keys, x)).collect();
-    let (mesh, notes) = Mesh::new(placed, faces).map_err(fail)?;
+    }
+    .map_err(fail)?;
     warnings.extend(notes.into_iter().map(|n| format!("{key}: {n}")));
     Ok(mesh)
 }
@@ -118,19 +125,6 @@ fn resolve(dir: Option<&Path>, file: &str) -> PathBuf {
         Some(d) if Path::new(file).is_relative() => d.join(file),
         _ => PathBuf::from(file),
     }
-}
-
-/// The segments of a closed outline, counter-clockwise (an outline may go either way round).
-fn outline_faces<const D: usize>(outline: &[Vector<2>]) -> (Vec<Vector<D>>, Vec<[usize; D]>) {
-    let n = outline.len();
-    let mut points: Vec<Vector<D>> = outline.iter().map(|p| Vector::<D>::from_iterator(p.iter().copied())).collect();
-    // the shoelace area: negative for a clockwise outline
-    let area: f64 = (0..n).map(|i| outline[i].perp(&outline[(i + 1) % n])).sum();
-    if area < 0.0 {
-        points.reverse();
-    }
-    let faces = (0..n).map(|i| std::array::from_fn(|k| (i + k) % n)).collect();
-    (points, faces)
 }
 
 /// R (S x) + t.
