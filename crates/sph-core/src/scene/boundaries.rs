@@ -311,13 +311,9 @@ impl<const D: usize> Boundary<D> {
         if self.solid() {
             let (lo, hi) = self.shape.bounds();
             return lattice_over(&lo, &hi, dx, origin)
-                .filter(|x| {
-                    let d = self.shape.distance_within(x, 2.0 * self.depth);
-                    d < 0.0 && d >= -self.depth
-                })
-                .map(|x| {
-                    let (normal, point) = self.shape.nearest(&x);
-                    (x, WallPlane::Tangent(Plane { point, normal, velocity }))
+                .filter_map(|x| {
+                    let (d, normal, point) = self.shape.nearest_near(&x, 2.0 * self.depth)?;
+                    (d < 0.0 && d >= -self.depth).then_some((x, WallPlane::Tangent(Plane { point, normal, velocity })))
                 })
                 .collect();
         }
@@ -327,17 +323,15 @@ impl<const D: usize> Boundary<D> {
             let (a, b) = (lo.add_scalar(-self.depth), hi.add_scalar(self.depth));
             return lattice_over(&a, &b, dx, &a)
                 // a point whose cube meets the surface lies within depth √D < 2 depth of it
-                .filter(|x| m.cube_meets_surface(x, self.depth) && m.distance_within(x, 2.0 * self.depth) > 0.0)
-                .map(|x| {
-                    let (normal, point) = m.nearest(&x);
-                    (
-                        x,
-                        WallPlane::Tangent(Plane {
-                            point,
-                            normal: -normal,
-                            velocity,
-                        }),
-                    )
+                .filter(|x| m.cube_meets_surface(x, self.depth))
+                .filter_map(|x| {
+                    let (d, normal, point) = m.nearest_near(&x, 2.0 * self.depth)?;
+                    let plane = Plane {
+                        point,
+                        normal: -normal,
+                        velocity,
+                    };
+                    (d > 0.0).then_some((x, WallPlane::Tangent(plane)))
                 })
                 .collect();
         }

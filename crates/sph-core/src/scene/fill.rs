@@ -118,15 +118,17 @@ impl<const D: usize> WallCells<D> {
     }
 }
 
-/// The clearances of points from the model boundaries, decided by coarse cells of 4 Δx where
-/// they can be: a cell whose centre lies farther from the surface than its half-diagonal plus
-/// the reach asked for holds points all beyond that reach on the same side (the distance is
-/// 1-Lipschitz), so that only the points of cells the surface passes near are looked at one by
-/// one (a point deep in a large model is near no face, and its side costs a winding number).
+/// The clearances of points from the model boundaries, decided by cells where they can be: a
+/// cell whose centre lies farther from the surface than its half-diagonal plus the reach asked
+/// for holds points all beyond that reach on the same side (the distance is 1-Lipschitz). Cells
+/// of 4 Δx that the surface passes near are halved twice, and only the points of the Δx cells it
+/// passes near are looked at one by one, each with a search no wider than those cells (a point
+/// deep in a large model is near no face, and its side costs a winding number).
 pub struct Clearances<const D: usize> {
     origin: Vector<D>,
     dx: f64,
-    cells: Vec<HashMap<[i64; D], f64>>,
+    /// Per boundary, the centres' clearances of the cells of 4 Δx, 2 Δx and Δx.
+    cells: Vec<[HashMap<[i64; D], f64>; 3]>,
 }
 
 impl<const D: usize> Clearances<D> {
@@ -135,7 +137,7 @@ impl<const D: usize> Clearances<D> {
         Self {
             origin,
             dx,
-            cells: vec![HashMap::new(); n],
+            cells: vec![std::array::from_fn(|_| HashMap::new()); n],
         }
     }
 
@@ -145,18 +147,21 @@ impl<const D: usize> Clearances<D> {
         if !matches!(b.shape, Shape::Mesh(_)) {
             return b.clearance(x);
         }
-        let cell = 4.0 * self.dx;
-        let key: [i64; D] = std::array::from_fn(|k| ((x[k] - self.origin[k]) / cell).floor() as i64);
-        let half = 0.5 * cell * (D as f64).sqrt();
-        let centre = Vector::<D>::from_fn(|k, _| self.origin[k] + (key[k] as f64 + 0.5) * cell);
-        let at_centre = *self.cells[i]
-            .entry(key)
-            .or_insert_with(|| b.clearance_within(&centre, half + 2.0 * reach + self.dx));
-        if at_centre.abs() > half + reach {
-            at_centre.signum() * (at_centre.abs() - half)
-        } else {
-            b.clearance(x)
+        let diagonal = (D as f64).sqrt();
+        for (level, cells) in self.cells[i].iter_mut().enumerate() {
+            let cell = self.dx * [4.0, 2.0, 1.0][level];
+            let key: [i64; D] = std::array::from_fn(|k| ((x[k] - self.origin[k]) / cell).floor() as i64);
+            let half = 0.5 * cell * diagonal;
+            let centre = Vector::<D>::from_fn(|k, _| self.origin[k] + (key[k] as f64 + 0.5) * cell);
+            let at_centre = *cells
+                .entry(key)
+                .or_insert_with(|| b.clearance_within(&centre, half + 2.0 * reach + self.dx));
+            if at_centre.abs() > half + reach {
+                return at_centre.signum() * (at_centre.abs() - half);
+            }
         }
+        // the surface passes within reach + half a diagonal of x's Δx cell's centre
+        b.clearance_within(x, reach + (diagonal + 1.0) * self.dx)
     }
 }
 

@@ -61,6 +61,9 @@ pub struct Mesh<const D: usize> {
     nodes: Vec<Node<D>>,
     /// Face indices in leaf order.
     order: Vec<u32>,
+    /// The corners and normal of each face in leaf order: a search reads the faces of nearby
+    /// leaves from nearby memory.
+    leaves: Vec<([Vector<D>; D], Vector<D>)>,
     volume: f64,
     lo: Vector<D>,
     hi: Vector<D>,
@@ -197,6 +200,10 @@ impl<const D: usize> Mesh<D> {
             }
         }
         let (nodes, order) = hierarchy(&vertices, &faces);
+        let leaves = order
+            .iter()
+            .map(|&f| (faces[f as usize].map(|v| vertices[v as usize]), normals[f as usize]))
+            .collect();
         let mut mesh = Mesh {
             vertices,
             faces,
@@ -205,6 +212,7 @@ impl<const D: usize> Mesh<D> {
             vertex_normals,
             nodes,
             order,
+            leaves,
             volume: 0.0,
             lo,
             hi,
@@ -370,9 +378,22 @@ impl<const D: usize> Mesh<D> {
     /// the bounding-box diagonal (the face normal on a face's interior), else the normalized pseudonormal.
     /// NaN vectors for a non-finite x.
     pub fn nearest(&self, x: &Vector<D>) -> (Vector<D>, Vector<D>) {
-        let Some((d2, f, feature)) = self.nearest_face(x, f64::INFINITY) else {
-            return (Vector::repeat(f64::NAN), Vector::repeat(f64::NAN));
-        };
+        match self.nearest_face(x, f64::INFINITY) {
+            Some(nearest) => self.normal_and_point(x, nearest),
+            None => (Vector::repeat(f64::NAN), Vector::repeat(f64::NAN)),
+        }
+    }
+
+    /// Where the surface lies nearer x than `r`: the signed distance, and the normal and point
+    /// of [`Self::nearest`], from one bounded search.
+    pub fn nearest_near(&self, x: &Vector<D>, r: f64) -> Option<(f64, Vector<D>, Vector<D>)> {
+        let nearest = self.nearest_face(x, r * r).filter(|n| n.0 < r * r)?;
+        let (normal, point) = self.normal_and_point(x, nearest);
+        Some((self.signed(x, nearest), normal, point))
+    }
+
+    /// The normal and point of [`Self::nearest`] from the nearest face.
+    fn normal_and_point(&self, x: &Vector<D>, (d2, f, feature): (f64, usize, Feature)) -> (Vector<D>, Vector<D>) {
         let (o, n) = self.pseudonormal(f, feature);
         let p = match feature {
             Feature::Interior => return (n, x - n * (x - o).dot(&n)),
@@ -521,11 +542,9 @@ impl<const D: usize> Mesh<D> {
                 continue;
             }
             if node.count > 0 {
-                for f in self.order[node.start as usize..(node.start + node.count) as usize]
-                    .iter()
-                    .map(|&f| f as usize)
-                {
-                    let (d2, feature) = self.closest(f, x);
+                for at in node.start as usize..(node.start + node.count) as usize {
+                    let (f, (corners, normal)) = (self.order[at] as usize, &self.leaves[at]);
+                    let (d2, feature) = closest(corners, normal, x);
                     if d2 < best.0 || (d2 == best.0 && f < best.1) {
                         best = (d2, f, feature);
                     }
@@ -543,36 +562,6 @@ impl<const D: usize> Mesh<D> {
             }
         }
         (best.1 != usize::MAX).then_some(best)
-    }
-
-    /// Squared distance from x to face f and the feature nearest x. Segments: by t = (x−a)·e/|e|², e = b−a.
-    /// Triangles: Ericson's Voronoi-region tests (§5.1.5). The distance is evaluated per feature so that it is
-    /// exactly 0 for points on axis-aligned features: ((x−a)·n̂)² on the interior, |d×e|²/|e|² on an edge
-    /// (d = x − its start), |x−v|² at a vertex.
-    fn closest(&self, f: usize, x: &Vector<D>) -> (f64, Feature) {
-        let c = self.corners(f);
-        let feature = if D == 2 {
-            let (e, d) = (c[1] - c[0], x - c[0]);
-            let t = d.dot(&e);
-            if t <= 0.0 {
-                Feature::Vertex(0)
-            } else if t >= e.norm_squared() {
-                Feature::Vertex(1)
-            } else {
-                Feature::Interior
-            }
-        } else {
-            triangle_feature(&c[0], &c[1], &c[2], x)
-        };
-        let d2 = match feature {
-            Feature::Interior => (x - c[0]).dot(&self.normals[f]).powi(2),
-            Feature::Edge(k) => {
-                let e = c[(k + 1) % 3] - c[k];
-                cross(&(x - c[k]), &e).norm_squared() / e.norm_squared()
-            }
-            Feature::Vertex(k) => (x - c[k]).norm_squared(),
-        };
-        (d2, feature)
     }
 
     /// A point of the feature and its pseudonormal: the face normal (interior), n₁ + n₂ of the edge's two
@@ -1052,6 +1041,35 @@ fn hierarchy<const D: usize>(vertices: &[Vector<D>], faces: &[[u32; D]]) -> (Vec
     let mut nodes = Vec::with_capacity(2 * faces.len() / LEAF_SIZE + 1);
     split(&mut nodes, &mut items, 0);
     (nodes, items.iter().map(|item| item.face).collect())
+}
+
+/// Squared distance from x to the face of corners c and unit normal `normal`, and the feature nearest x. Segments: by t = (x−a)·e/|e|², e = b−a.
+/// Triangles: Ericson's Voronoi-region tests (§5.1.5). The distance is evaluated per feature so that it is
+/// exactly 0 for points on axis-aligned features: ((x−a)·n̂)² on the interior, |d×e|²/|e|² on an edge
+/// (d = x − its start), |x−v|² at a vertex.
+fn closest<const D: usize>(c: &[Vector<D>; D], normal: &Vector<D>, x: &Vector<D>) -> (f64, Feature) {
+    let feature = if D == 2 {
+        let (e, d) = (c[1] - c[0], x - c[0]);
+        let t = d.dot(&e);
+        if t <= 0.0 {
+            Feature::Vertex(0)
+        } else if t >= e.norm_squared() {
+            Feature::Vertex(1)
+        } else {
+            Feature::Interior
+        }
+    } else {
+        triangle_feature(&c[0], &c[1], &c[2], x)
+    };
+    let d2 = match feature {
+        Feature::Interior => (x - c[0]).dot(normal).powi(2),
+        Feature::Edge(k) => {
+            let e = c[(k + 1) % 3] - c[k];
+            cross(&(x - c[k]), &e).norm_squared() / e.norm_squared()
+        }
+        Feature::Vertex(k) => (x - c[k]).norm_squared(),
+    };
+    (d2, feature)
 }
 
 /// Appends the node over `items` (which start at `start` in the whole order) and, recursively, its children.

@@ -144,6 +144,20 @@ impl<const D: usize> Shape<D> {
         }
     }
 
+    /// Where the surface lies nearer `x` than `r`: the signed distance and [`Self::nearest`].
+    pub fn nearest_near(&self, x: &Vector<D>, r: f64) -> Option<(f64, Vector<D>, Vector<D>)> {
+        match self {
+            Self::Mesh(m) => m.nearest_near(x, r),
+            _ => {
+                let d = self.distance(x);
+                (d.abs() < r).then(|| {
+                    let (normal, point) = self.nearest(x);
+                    (d, normal, point)
+                })
+            }
+        }
+    }
+
     /// Whether `x` lies inside (on the surface counts as outside).
     pub fn contains(&self, x: &Vector<D>) -> bool {
         match self {
