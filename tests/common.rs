@@ -46,3 +46,24 @@ pub fn run(case: &Case) -> AnySimulation {
     assert_eq!(sim.summary().status, sph_core::report::Status::Ok, "{:?}", sim.summary().diagnosis);
     sim
 }
+
+/// The summary at the end of `steps` steps of `case` on `threads` threads; where `split` is
+/// given, the run stops at that step, its checkpoint is resumed in a fresh simulation, and it
+/// goes on from there.
+pub fn run_split(case: &Case, steps: u64, threads: usize, split: Option<u64>) -> sph_core::report::Summary {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut sim = AnySimulation::new(case, "x").unwrap();
+        if let Some(k) = split {
+            sim.run(f64::INFINITY, Some(k), |_| true);
+            let text = sph_core::checkpoint::case_text(case).unwrap();
+            let bytes = sim.checkpoint(&text).to_bytes();
+            sim = AnySimulation::new(case, "x").unwrap();
+            sim.resume(case, sph_core::Checkpoint::from_bytes(&bytes).unwrap()).unwrap();
+            sim.run(f64::INFINITY, Some(steps - k), |_| true);
+        } else {
+            sim.run(f64::INFINITY, Some(steps), |_| true);
+        }
+        sim.summary()
+    })
+}

@@ -234,23 +234,7 @@ fn the_new_cases_give_the_same_bits_on_any_thread_count_and_resumed() {
             file,
             &[("particles.spacing".into(), spacing.into()), ("time.t_end".into(), "1e9".into())],
         );
-        let steps = |threads: usize, split: Option<u64>| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| {
-                let mut sim = AnySimulation::new(&c, "x").unwrap();
-                if let Some(k) = split {
-                    sim.run(f64::INFINITY, Some(k), |_| true);
-                    let text = sph_core::checkpoint::case_text(&c).unwrap();
-                    let bytes = sim.checkpoint(&text).to_bytes();
-                    sim = AnySimulation::new(&c, "x").unwrap();
-                    sim.resume(&c, sph_core::Checkpoint::from_bytes(&bytes).unwrap()).unwrap();
-                    sim.run(f64::INFINITY, Some(40 - k), |_| true);
-                } else {
-                    sim.run(f64::INFINITY, Some(40), |_| true);
-                }
-                sim.summary().state_checksum
-            })
-        };
+        let steps = |threads: usize, split: Option<u64>| common::run_split(&c, 40, threads, split).state_checksum;
         let one = steps(1, None);
         assert_eq!(one, steps(2, None), "{file}: 2 threads");
         assert_eq!(one, steps(3, Some(27)), "{file}: resumed at step 27 on 3 threads");

@@ -180,6 +180,13 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     let root = rank == 0;
     let quiet = args.quiet || !root;
     let case = together(load_case(&args.case, &args.set))?;
+    if let Some(open) = case.boundaries.open.keys().next().filter(|_| World.size() > 1) {
+        anyhow::bail!(
+            "{}: boundaries.{open}: open boundaries (inlets and outlets) run on one process only, not split among {} (run without mpirun)",
+            args.case.display(),
+            World.size()
+        );
+    }
     let name = case_name(&args.case);
     let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&name));
     let build = || -> Result<AnySimulation> {

@@ -81,6 +81,12 @@ pub struct Checkpoint<P = ParticleState, E = EarlierRates> {
     /// The tiles the fluid is sorted by, where it is ([`crate::tiles`]).
     #[serde(default)]
     pub(crate) tiles: Option<crate::tiles::Tiles>,
+    /// What each open boundary has let through, and the outlets' mean outflows.
+    #[serde(default)]
+    pub(crate) open: Vec<crate::simulation::OpenRecord>,
+    /// The id the next particle that enters takes (0: none has).
+    #[serde(default)]
+    pub(crate) next_id: u32,
 }
 
 /// Particle fields, vectors flattened (N × dimension).

@@ -30,7 +30,7 @@ pub struct Case {
     pub blocks: Named<Block>,
     /// The walls, in name order.
     #[serde(default)]
-    pub boundaries: Named<Boundary>,
+    pub boundaries: Boundaries,
     #[serde(default)]
     pub forces: Forces,
     /// The wall treatment of every boundary that sets none itself (default: fixed particles).
@@ -326,14 +326,16 @@ pub enum Walls {
         #[serde(default)]
         suction: Option<bool>,
         /// How wall particles get their pressure: "continuity" (their density follows the
-        /// continuity equation, as in the paper; default) or "extrapolated" (from the fluid
-        /// around them, with the hydrostatic term, Adami et al. 2012).
-        #[serde(default)]
-        pressure: WallPressure,
+        /// continuity equation, as in the paper; the default of a closed scene) or
+        /// "extrapolated" (from the fluid around them, with the hydrostatic term, Adami et al.
+        /// 2012; the default with open boundaries, where fluid streams past a wall's ends and
+        /// a continuity density there drifts without bound).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pressure: Option<WallPressure>,
         /// A last-resort repulsion from the walls within a quarter spacing of them, where the
         /// wall particles' pressure normally keeps the fluid out (for violent impacts, see
         /// [`crate::physics::walls::Backstop`]): walls whose particles stay. Default: with a
-        /// free surface, on the walls whose particles stay; else none.
+        /// free surface or open boundaries, on the walls whose particles stay; else none.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         backstop: Option<bool>,
         /// In the density diffusion, take a wall particle's density as at least ρ₀, the density
@@ -417,7 +419,7 @@ impl Default for Walls {
             no_slip: None,
             beta_max: default_beta_max(),
             suction: None,
-            pressure: WallPressure::default(),
+            pressure: None,
             backstop: None,
             diffusion_floor: false,
         }

@@ -145,6 +145,19 @@ pub struct StepStats {
     pub limits: crate::integrate::Limits,
 }
 
+/// What an open boundary has let through since the start (kg; per metre of depth in 2D).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct OpenSummary {
+    pub name: String,
+    pub kind: String,
+    /// Fluid that entered the domain across the face (an inlet), less any that went back.
+    pub mass_in: f64,
+    /// Fluid that left the domain across the face (an outlet), less any that came back.
+    pub mass_out: f64,
+    /// The fluid in its buffer now.
+    pub buffer_mass: f64,
+}
+
 /// The content of summary.json.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
@@ -204,6 +217,12 @@ pub struct Summary {
     /// Fluid particles removed where they left the domain and its walls' margin (the first
     /// is named in `warnings`).
     pub particles_out: u64,
+    /// The open boundaries: what each let in or out.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub open_boundaries: Vec<OpenSummary>,
+    /// With open boundaries, the mass of the fluid inside the domain (kg; per metre in 2D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fluid_mass: Option<f64>,
     /// The first crossings (at most [`MAX_CROSSINGS`]): which particle, when and where.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub wall_crossings: Vec<Crossing>,

@@ -12,17 +12,19 @@ pub mod fill;
 pub mod mesh;
 pub mod model_file;
 pub mod models;
+pub mod open;
 mod passes;
 pub mod shapes;
 
 use boundaries::{Boundary, WallPlane, WallSurface};
 use fields::BlockFields;
 use models::Fit;
+use open::Open;
 use passes::{LaminarTerm, NoSlipKind, pair_rates};
 use shapes::Shape;
 
 use crate::averaging::BackgroundGrid;
-use crate::config::{CLOSED, Case, FREE_SURFACE, NoSlipModel, Solution, ViscousTerm, WallPressure, Walls};
+use crate::config::{CLOSED, Case, FREE_SURFACE, NoSlipModel, OpenKind, Solution, ViscousTerm, WallPressure, Walls};
 use crate::domain::Domain;
 use crate::error::{Error, Result};
 use crate::grid::Grid;
@@ -291,6 +293,11 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         check_treatment(case, &b)?;
         boundaries.push(b);
     }
+    let reach = (radius / dx - 1e-9).ceil() as usize;
+    let open: Vec<Open<D>> = (case.boundaries.open.iter())
+        .map(|(name, t)| Open::new(name, t, &domain, dx, reach, c0))
+        .collect();
+    open::reach_through(&open, &mut boundaries)?;
     let mut blocks: Vec<(String, Shape<D>, BlockFields<D>)> = Vec::new();
     for (name, b) in &case.blocks {
         let shape = models.load(&b.shape, &format!("blocks.{name}"), dir, &domain, Fit::Inside, &mut warnings)?;
@@ -326,9 +333,24 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
     let fluid = fill_blocks(case, &boundaries, &cells, &blocks, &domain.lo)?;
     let free = free_surface(gravity, &domain, &boundaries, &fluid, dx);
 
+    open::check_buffers(
+        &open,
+        list.iter()
+            .map(|w| (w.x, boundaries[plane_boundary[w.plane as usize]].name.clone())),
+    )?;
     let mut particles = Particles::<D>::default();
     for (x, v, p) in &fluid.particles {
         particles.push(Kind::Fluid, *x, *v, eos.density(*p), mass, NO_PLANE);
+    }
+    for o in &open {
+        for x in o.buffer_points() {
+            let v = if o.kind == OpenKind::Inlet {
+                o.velocity(&x, 0.0)
+            } else {
+                Vector::zeros()
+            };
+            particles.push(Kind::Fluid, x, v, rho0, mass, NO_PLANE);
+        }
     }
     let n_fluid = particles.len();
     let up = up_axis(gravity);
@@ -452,7 +474,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
 
     // energy can only fall without a driving force or a wall that moves or slides; a periodic
     // scene under no gravity has no potential energy to count
-    let undriven = body.is_none() && boundaries.iter().all(Boundary::at_rest);
+    let undriven = body.is_none() && boundaries.iter().all(Boundary::at_rest) && open.is_empty();
     let m = &case.monitors;
     let monitors = Monitors {
         density_deviation: m.density_deviation.unwrap_or(defaults.density_deviation),
@@ -466,6 +488,8 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         rho0,
         c0,
     };
+    // the grids reach through the buffers
+    let margin = open.iter().map(|o| o.depth).fold(margin, f64::max);
     let grid = Grid::new(domain, radius, margin + dx);
     // Verlet lists where a particle's neighbours are the same particles from one evaluation to
     // the next: mirror images are made anew at each
@@ -507,6 +531,7 @@ pub fn build<const D: usize>(case: &Case, default_name: &str) -> Result<Simulati
         taylor_green,
         shifting,
         boundaries,
+        open,
         plane_boundary,
         removed: fluid.removed,
         passes,
@@ -667,7 +692,10 @@ fn wall_passes<const D: usize>(
             diffusion_floor,
             ..
         } if !boundaries.is_empty() => {
-            if with_backstop.unwrap_or(free) {
+            // open boundaries: the wall ends stand in the stream, and the backstop keeps the
+            // fluid that the buffers' set particles push from crossing the walls
+            let open = !case.boundaries.open.is_empty();
+            if with_backstop.unwrap_or(free || open) {
                 w.backstop = Some(Backstop {
                     planes: boundaries
                         .iter()
@@ -681,7 +709,12 @@ fn wall_passes<const D: usize>(
             }
             // a closed scene's pressure oscillates about zero; a free surface's walls only push
             w.wall_suction = suction.unwrap_or(gravity.is_none());
-            let clamped = *pressure == WallPressure::Continuity && !w.wall_suction;
+            let pressure = pressure.unwrap_or(if open {
+                WallPressure::Extrapolated
+            } else {
+                WallPressure::Continuity
+            });
+            let clamped = pressure == WallPressure::Continuity && !w.wall_suction;
             if *diffusion_floor {
                 if !clamped {
                     return Err(Error::invalid(
@@ -693,7 +726,7 @@ fn wall_passes<const D: usize>(
                 w.diffusion_floor = true;
                 passes.push("wall_diffusion_floor".into());
             }
-            if *pressure == WallPressure::Extrapolated {
+            if pressure == WallPressure::Extrapolated {
                 w.extrapolated = Some(ExtrapolatedPressure {
                     kernel,
                     gravity: gravity.unwrap_or_else(Vector::zeros),

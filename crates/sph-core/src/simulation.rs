@@ -6,10 +6,12 @@
 
 mod initial;
 mod leave;
+mod open;
 mod state;
 mod subdomain;
 
 pub use initial::FluidField;
+pub use open::OpenRecord;
 
 use std::time::Instant;
 
@@ -99,6 +101,8 @@ pub struct Parts<const D: usize> {
     pub shifting: Option<Shifting<D>>,
     /// The walls: a fluid particle inside one's material has passed it and counts as lost.
     pub boundaries: Vec<Boundary<D>>,
+    /// The open faces of the domain, whose buffers' particles are fluid set by them.
+    pub open: Vec<crate::scene::open::Open<D>>,
     /// The boundary of each wall plane (the `plane` of a wall particle).
     pub plane_boundary: Vec<usize>,
     /// Fluid particles removed where they overlapped a wall.
@@ -166,6 +170,12 @@ pub struct Simulation<const D: usize> {
     particles_out: u64,
     /// This process's share where the run is split among processes.
     sub: Option<subdomain::Subdomain<D>>,
+    /// What each open boundary has let through.
+    open: Vec<open::OpenRecord>,
+    /// The id the next particle that enters takes.
+    next_id: u32,
+    /// The fluid particles the scene was built with.
+    built_fluid: usize,
 }
 
 /// Updates the Verlet lists for `pos`, where the scene keeps them, else builds the grid, and
@@ -272,6 +282,9 @@ impl<const D: usize> Simulation<D> {
             warnings: std::mem::take(&mut parts.warnings),
             particles_out: 0,
             sub: None,
+            open: vec![open::OpenRecord::default(); parts.open.len()],
+            next_id: n_real as u32,
+            built_fluid: n_fluid,
             s: parts,
         };
         // the initial state's pressure follows from its density, as every later state's does
@@ -426,6 +439,11 @@ impl<const D: usize> Simulation<D> {
         self.advance(dt);
         let before = self.time;
         self.time = if landing { target } else { self.time + dt };
+        if !self.s.open.is_empty() {
+            // the buffers' state as the step leaves it is the one they are set to
+            self.pressures();
+            self.set_buffers(self.time);
+        }
         self.steps += 1;
         self.last_dt = dt;
         self.dt_min = self.dt_min.min(dt);
@@ -477,7 +495,9 @@ impl<const D: usize> Simulation<D> {
             ));
             return;
         }
-        if self.leave(&outside) {
+        let (gone, arrivals) = self.cross_open(dt);
+        let outside: Vec<usize> = outside.into_iter().filter(|i| gone.binary_search(i).is_err()).collect();
+        if self.leave(&outside, &gone, &arrivals) {
             // the particles are numbered anew: sorted as at a reorder (or the sets rebuilt)
         } else if self.sub.is_some() {
             if self.steps.is_multiple_of(REORDER_EVERY) || self.rebuild_due() {
@@ -1015,6 +1035,11 @@ impl<const D: usize> Simulation<D> {
         p.truncate(self.n_real);
         let neighbours = refresh(&mut self.s.neighbours, &mut self.s.grid, &p.pos);
         shifting.shifts(p, neighbours, dt, &mut self.normals, &mut self.shifts);
+        for (d, x) in self.shifts.iter_mut().zip(&p.pos) {
+            if self.s.open.iter().any(|o| o.inside(x) < 0.0) {
+                *d = Vector::zeros();
+            }
+        }
         let domain = &self.s.domain;
         p.pos[..self.s.n_fluid].par_iter_mut().zip(&self.shifts).cheap().for_each(|(x, d)| {
             *x += d;
@@ -1026,6 +1051,7 @@ impl<const D: usize> Simulation<D> {
     fn evaluate(&mut self, t: f64) {
         self.refresh_halo();
         let floor = self.pressures();
+        self.set_buffers(t);
         let eos = self.s.eos;
         let p = &mut self.s.particles;
         let (nf, nr) = (self.s.n_fluid, self.n_real);
@@ -1070,6 +1096,7 @@ impl<const D: usize> Simulation<D> {
                     }
                 });
         }
+        self.hold_buffers();
     }
 
     /// The equation of state for the fluid and wall particles; returns the floor on wall
@@ -1131,7 +1158,7 @@ impl<const D: usize> Simulation<D> {
             dimension: D,
             // the fluid the scene was built with: particles_out of them have left since
             particles: Counts {
-                fluid: self.lost.len(),
+                fluid: self.built_fluid,
                 ..self.counts()
             },
             steps: self.steps,
@@ -1176,6 +1203,8 @@ impl<const D: usize> Simulation<D> {
             time_average_error: self.time_average_error(),
             particles_lost: self.particles_lost(),
             particles_out: self.particles_out,
+            open_boundaries: self.open_summaries(),
+            fluid_mass: (!self.s.open.is_empty()).then(|| self.fluid_mass()),
             wall_crossings: self.crossings.clone(),
             reference_errors: self
                 .s

@@ -242,6 +242,114 @@ pub struct Boundary {
 
 const BOUNDARY_KEYS: [&str; 6] = ["shape", "faces", "solid", "velocity", "motion", "walls"];
 
+/// The boundaries of a case: walls (`[boundaries.NAME]` with a shape) and open boundaries
+/// (`kind = "inlet"` or `"outlet"` on a face of the domain), in name order. It reads as the
+/// walls' table.
+#[derive(Clone, Debug, Default)]
+pub struct Boundaries {
+    pub walls: Named<Boundary>,
+    pub open: Named<OpenTable>,
+}
+
+impl std::ops::Deref for Boundaries {
+    type Target = Named<Boundary>;
+    fn deref(&self) -> &Self::Target {
+        &self.walls
+    }
+}
+
+impl<'de> Deserialize<'de> for Boundaries {
+    /// Each entry by its `kind`: an inlet or outlet, else a wall.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::Error as _;
+        let table = Named::<toml::Value>::deserialize(d)?;
+        let mut out = Self::default();
+        for (name, value) in table {
+            let e = |e: toml::de::Error| D::Error::custom(format!("boundaries.{name}: {}", e.message()));
+            if open_kind(&value).is_some() {
+                out.open.insert(name.clone(), value.try_into().map_err(e)?);
+            } else {
+                out.walls.insert(name.clone(), value.try_into().map_err(e)?);
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl Serialize for Boundaries {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(Some(self.walls.len() + self.open.len()))?;
+        for (name, b) in &self.walls {
+            map.serialize_entry(name, b)?;
+        }
+        for (name, b) in &self.open {
+            map.serialize_entry(name, b)?;
+        }
+        map.end()
+    }
+}
+
+impl<'a> IntoIterator for &'a Boundaries {
+    type Item = (&'a String, &'a Boundary);
+    type IntoIter = std::collections::btree_map::Iter<'a, String, Boundary>;
+    /// The walls.
+    fn into_iter(self) -> Self::IntoIter {
+        self.walls.iter()
+    }
+}
+
+/// The `kind` of a boundary table that names an open boundary.
+fn open_kind(value: &toml::Value) -> Option<&str> {
+    value
+        .get("kind")
+        .and_then(|k| k.as_str())
+        .filter(|k| ["inlet", "outlet"].contains(k))
+}
+
+/// Whether fluid enters or leaves through an open boundary.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum OpenKind {
+    Inlet,
+    Outlet,
+}
+
+impl OpenKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Inlet => "inlet",
+            Self::Outlet => "outlet",
+        }
+    }
+}
+
+/// `[boundaries.NAME]` with `kind = "inlet"` or `"outlet"`: a face of the domain that fluid
+/// crosses, with a buffer of particles behind it.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct OpenTable {
+    pub kind: OpenKind,
+    /// The face of the domain: "-x", "+x", "-y", "+y", "-z", "+z".
+    pub face: String,
+    /// An inlet's velocity (m/s): a vector along the face's inward normal, or a field
+    /// (`poiseuille`, its `amplitude` the peak speed into the domain).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<VelocitySpec>,
+    /// An inlet's velocity rises from 0 over this time (s), as (1 − cos(π t/ramp))/2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp: Option<f64>,
+    /// An outlet's pressure (Pa, default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure: Option<f64>,
+    /// An outlet's memory (s): the mean outflow its non-reflecting pressure is measured from
+    /// follows the flow over this time (default: four times the sound takes to cross the
+    /// domain along the face's axis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relax: Option<f64>,
+}
+
+const OPEN_KEYS: [&str; 6] = ["kind", "face", "velocity", "ramp", "pressure", "relax"];
+
 /// A prescribed wall motion: a displacement s(t) from the wall's initial place.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -615,6 +723,18 @@ pub fn check_keys(table: &toml::Table) -> Result<()> {
                     format!("must be a table: [{kind}.{name}]"),
                 ));
             };
+            if kind == "boundaries"
+                && let Some(open) = open_kind(entry)
+            {
+                if let Some(key) = keys.keys().find(|k| !OPEN_KEYS.contains(&k.as_str())) {
+                    return Err(Error::invalid(
+                        &format!("{kind}.{name}.{key}"),
+                        &keys[key],
+                        format!("unknown key: an {open} takes {}", OPEN_KEYS.join(", ")),
+                    ));
+                }
+                continue;
+            }
             if let Some(key) = keys
                 .keys()
                 .find(|k| !allowed.contains(&k.as_str()) && !SHAPE_KEYS.contains(&k.as_str()))
@@ -719,6 +839,7 @@ impl super::Case {
                 inside(format!("blocks.{name}"), &b.shape, &format!("block {name}"), &[true; 3])?;
             }
         }
+        self.check_open(&periodic)?;
         for (name, b) in &self.boundaries {
             b.check(name, d, &periodic)?;
             if let Some(w) = &b.walls {
@@ -756,6 +877,139 @@ impl super::Case {
                     ),
                 ));
             }
+        }
+        Ok(())
+    }
+
+    /// The open boundaries: each on a face of the domain across an axis that does not wrap,
+    /// one per face; an inlet with a velocity into the domain along the face's normal (or a
+    /// field across the face), an outlet with a pressure; an inlet needs an outlet.
+    fn check_open(&self, periodic: &[bool]) -> Result<()> {
+        let d = self.dimension;
+        let mut taken: BTreeMap<usize, &str> = BTreeMap::new();
+        for (name, b) in &self.boundaries.open {
+            let at = format!("boundaries.{name}");
+            let face = FACES[..2 * d].iter().position(|f| *f == b.face).ok_or_else(|| {
+                Error::invalid(
+                    &format!("{at}.face"),
+                    format!("\"{}\"", b.face),
+                    format!("must be one of {}", FACES[..2 * d].join(", ")),
+                )
+            })?;
+            let (axis, inward) = (face / 2, if face % 2 == 0 { 1.0 } else { -1.0 });
+            if periodic[axis] {
+                return Err(Error::invalid(
+                    &format!("{at}.face"),
+                    format!("\"{}\"", b.face),
+                    format!(
+                        "the domain is periodic along {}: fluid that leaves there comes back at the other side, and no face is open",
+                        ["x", "y", "z"][axis]
+                    ),
+                ));
+            }
+            if let Some(other) = taken.insert(face, name) {
+                return Err(Error::invalid(
+                    &format!("{at}.face"),
+                    format!("\"{}\"", b.face),
+                    format!("boundaries.{other} is open on that face already"),
+                ));
+            }
+            let only = |key: &str, given: bool, why: &str| -> Result<()> {
+                if given {
+                    Err(Error::invalid(&format!("{at}.{key}"), "(given)", why))
+                } else {
+                    Ok(())
+                }
+            };
+            match b.kind {
+                OpenKind::Inlet => {
+                    only(
+                        "pressure",
+                        b.pressure.is_some(),
+                        "an inlet takes its pressure from the fluid; an outlet prescribes one",
+                    )?;
+                    only("relax", b.relax.is_some(), "only an outlet has a memory of its outflow")?;
+                    if let Some(r) = b.ramp {
+                        positive(&format!("{at}.ramp"), r)?;
+                    }
+                    let key = format!("{at}.velocity");
+                    match &b.velocity {
+                        None => {
+                            return Err(Error::invalid(
+                                &key,
+                                "(none)",
+                                "an inlet needs a velocity: a vector into the domain, or { field = \"poiseuille\", amplitude = ... }",
+                            ));
+                        }
+                        Some(VelocitySpec::Constant(v)) => {
+                            vector(&key, v, d)?;
+                            if v[axis] * inward <= 0.0 {
+                                return Err(Error::invalid(
+                                    &key,
+                                    format!("{v:?}"),
+                                    format!(
+                                        "must point into the domain through face {} ({}{} > 0)",
+                                        b.face,
+                                        if inward > 0.0 { "+" } else { "-" },
+                                        ["x", "y", "z"][axis]
+                                    ),
+                                ));
+                            }
+                            if (0..d).any(|k| k != axis && v[k] != 0.0) {
+                                return Err(Error::invalid(
+                                    &key,
+                                    format!("{v:?}"),
+                                    format!(
+                                        "must be normal to face {}: only its {} component may be non-zero",
+                                        b.face,
+                                        ["x", "y", "z"][axis]
+                                    ),
+                                ));
+                            }
+                        }
+                        Some(VelocitySpec::Field(f @ VelocityField::Poiseuille { amplitude, direction, .. })) => {
+                            f.check(&key, d)?;
+                            if *direction != ["x", "y", "z"][axis] {
+                                return Err(Error::invalid(
+                                    &format!("{key}.direction"),
+                                    format!("\"{direction}\""),
+                                    format!("an inlet on face {} drives the flow along {}", b.face, ["x", "y", "z"][axis]),
+                                ));
+                            }
+                            positive(&format!("{key}.amplitude"), *amplitude)?;
+                        }
+                        Some(VelocitySpec::Field(_)) => {
+                            return Err(Error::invalid(
+                                &key,
+                                "(a field)",
+                                "an inlet's field is \"poiseuille\" (its amplitude the peak speed into the domain), or give a vector",
+                            ));
+                        }
+                    }
+                }
+                OpenKind::Outlet => {
+                    only(
+                        "velocity",
+                        b.velocity.is_some(),
+                        "an outlet takes its velocity from the fluid; an inlet prescribes one",
+                    )?;
+                    only("ramp", b.ramp.is_some(), "only an inlet's velocity ramps up")?;
+                    if let Some(p) = b.pressure.filter(|p| !p.is_finite()) {
+                        return Err(Error::invalid(&format!("{at}.pressure"), show(p), "must be finite"));
+                    }
+                    if let Some(r) = b.relax {
+                        positive(&format!("{at}.relax"), r)?;
+                    }
+                }
+            }
+        }
+        let kinds = |k: OpenKind| self.boundaries.open.iter().filter(move |(_, b)| b.kind == k).map(|(n, _)| n);
+        if let (Some(inlet), None) = (kinds(OpenKind::Inlet).next(), kinds(OpenKind::Outlet).next()) {
+            return Err(Error::invalid(
+                &format!("boundaries.{inlet}.kind"),
+                "\"inlet\"",
+                "an inlet needs an outlet: with the other faces closed, the mass it brings would grow without bound (add a boundary with kind = \"outlet\")",
+            ));
         }
         Ok(())
     }

@@ -8,6 +8,7 @@
 //! carried out. In a run split among processes each process drops its own as the sets are
 //! rebuilt, all processes at the same step.
 
+use super::open::Arrival;
 use super::{Simulation, subdomain};
 use crate::decomposition;
 use crate::particles::permute;
@@ -16,12 +17,15 @@ impl<const D: usize> Simulation<D> {
     /// Removes the fluid particles at the local indices `out` (the process's own, ascending),
     /// which have left the domain. Returns whether any process removed any: the particles are
     /// then numbered anew (sorted by cell, or the sets rebuilt).
-    pub(super) fn leave(&mut self, out: &[usize]) -> bool {
+    ///
+    /// The open boundaries' particles go in the same pass: those at `gone` (ascending, none
+    /// of `out`) are removed without a word, and `arrivals` are added.
+    pub(super) fn leave(&mut self, out: &[usize], gone: &[usize], arrivals: &[Arrival<D>]) -> bool {
         let comm = subdomain::comm_of(&self.sub);
-        if !decomposition::any(comm, !out.is_empty()) {
+        if !decomposition::any(comm, !out.is_empty() || !gone.is_empty() || !arrivals.is_empty()) {
             return false;
         }
-        if self.particles_out == 0 {
+        if self.particles_out == 0 && !out.is_empty() {
             let first = out.first().map(|&i| {
                 let p = &self.s.particles;
                 format!(
@@ -46,7 +50,10 @@ impl<const D: usize> Simulation<D> {
         if self.sub.is_some() {
             self.rebuild_without(out);
         } else {
-            self.close_up(out);
+            let mut all: Vec<usize> = out.iter().chain(gone).copied().collect();
+            all.sort_unstable();
+            self.close_up(&all);
+            self.arrive(arrivals);
             self.reorder();
         }
         true

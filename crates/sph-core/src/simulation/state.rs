@@ -166,6 +166,8 @@ impl<const D: usize> Simulation<D> {
             initial_energy: self.s.monitors.energy.as_ref().map(|e| e.initial),
             earlier_rates,
             tiles: self.s.neighbours.as_ref().and_then(|l| l.tiles().cloned()),
+            open: self.open.clone(),
+            next_id: self.next_id,
         }
     }
 
@@ -189,14 +191,23 @@ impl<const D: usize> Simulation<D> {
             q.plane.len(),
             q.id.len(),
         ];
-        if q.pos.len() != n * D || sizes.iter().any(|&m| m != n) || n - nf != walls || nf > created {
+        if q.pos.len() != n * D || sizes.iter().any(|&m| m != n) || n - nf != walls || (nf > created && self.s.open.is_empty()) {
             return Err(misfit(format!(
                 "{nf} fluid and {} wall particles where the scene has {created} and {walls}",
                 n - nf
             )));
         }
-        if c.lost.len() != created {
+        // particles that entered through an inlet have ids after all the scene's
+        let entered = !self.s.open.is_empty() && c.lost.len() >= created && c.next_id as usize >= c.lost.len();
+        if c.lost.len() != created && !entered {
             return Err(misfit(format!("{} fluid particles where the scene has {created}", c.lost.len())));
+        }
+        if c.open.len() != self.open.len() {
+            return Err(misfit(format!(
+                "{} open boundaries where the scene has {}",
+                c.open.len(),
+                self.open.len()
+            )));
         }
         let vectors = |flat: &[f64]| flat.chunks_exact(D).map(Vector::<D>::from_column_slice).collect::<Vec<_>>();
         let most = if self.s.tableau.multistep { 2 } else { 0 };
@@ -276,6 +287,10 @@ impl<const D: usize> Simulation<D> {
         self.peaks = c.peaks;
         self.warnings = c.warnings;
         self.particles_out = c.particles_out;
+        self.open = c.open;
+        if c.next_id > 0 {
+            self.next_id = c.next_id;
+        }
         (self.s.n_fluid, self.s.n_moving, self.n_real) = (nf, nf + moving, n);
         self.drho.resize(n, 0.0);
         self.acc.resize(nf, Vector::zeros());
