@@ -73,6 +73,51 @@ fn an_open_channel_gives_the_same_bits_on_any_thread_count_and_resumed() {
     assert_eq!(one, steps(2, Some(611)), "resumed at step 611");
 }
 
+/// The reflection coefficient of the outlet for the pressure wave of a near-step start (the
+/// inlet's mean speed rising to 1/15 m/s in 0.02 s), at H/20 with `relax` given or not: the
+/// pressure at mid-length after the reflected wave has passed it (t = 0.33 to 0.45 s, before
+/// the inlet sends it back), against the incident wave's (t = 0.18 to 0.27 s).
+fn reflection(relax: Option<&str>) -> f64 {
+    let mut o = vec![
+        ("particles.spacing", "0.05"),
+        ("time.t_end", "0.45"),
+        ("boundaries.inflow.ramp", "0.02"),
+        ("boundaries.inflow.velocity.amplitude", "0.1"),
+        ("probes.mid.kind", "\"point\""),
+        ("probes.mid.at", "[1.0, 0.5]"),
+        ("probes.mid.fields", "[\"p\"]"),
+    ];
+    if let Some(r) = relax {
+        o.push(("boundaries.outflow.relax", r));
+    }
+    let mut sim = AnySimulation::new(&channel(&o), "test").unwrap();
+    sim.run(f64::INFINITY, None, |_| true);
+    let series = sim.probes()[0].clone().into_owned();
+    let mean = |a: f64, b: f64| {
+        let p: Vec<f64> = (series.times.iter().zip(&series.values))
+            .filter(|(t, _)| (a..=b).contains(*t))
+            .map(|(_, p)| *p)
+            .collect();
+        p.iter().sum::<f64>() / p.len() as f64
+    };
+    let incident = mean(0.18, 0.27);
+    // the incident wave is ρ₀ c₀ ū = 1000 × 10 × 0.1 × 2/3 Pa
+    assert!(
+        (incident / (1000.0 * 10.0 * 0.1 * 2.0 / 3.0) - 1.0).abs() < 0.1,
+        "incident {incident} Pa"
+    );
+    (mean(0.33, 0.45) - incident) / incident
+}
+
+#[test]
+fn an_outlet_lets_a_pressure_wave_out_where_a_held_pressure_sends_it_back() {
+    let open = reflection(None);
+    assert!(open.abs() < 0.03, "reflected {open} of the incident wave");
+    let held = reflection(Some("1e-6"));
+    assert!(held < -0.4, "a held pressure reflects {held}");
+    println!("reflection coefficient: {open:.4} (relax = 4 L/c0), {held:.4} (pressure held, relax = 1e-6 s)");
+}
+
 #[test]
 fn a_three_dimensional_open_duct_keeps_its_books() {
     let c = channel(&[
