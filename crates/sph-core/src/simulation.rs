@@ -1036,7 +1036,7 @@ impl<const D: usize> Simulation<D> {
         let neighbours = refresh(&mut self.s.neighbours, &mut self.s.grid, &p.pos);
         shifting.shifts(p, neighbours, dt, &mut self.normals, &mut self.shifts);
         for (d, x) in self.shifts.iter_mut().zip(&p.pos) {
-            if self.s.open.iter().any(|o| o.inside(x) < 0.0) {
+            if crate::scene::open::behind(&self.s.open, x) {
                 *d = Vector::zeros();
             }
         }

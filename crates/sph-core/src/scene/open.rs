@@ -124,6 +124,11 @@ impl<const D: usize> Open<D> {
         s < 0.0 && s >= -self.depth && (0..D).all(|k| k == self.axis || (x[k] >= self.lo[k] && x[k] <= self.hi[k]))
     }
 
+    /// The face's name: "-x", "+x", ...
+    pub fn face(&self) -> &'static str {
+        FACES[2 * self.axis + usize::from(self.inward < 0.0)]
+    }
+
     /// `x` reflected across the face.
     pub fn mirror(&self, x: &Vector<D>) -> Vector<D> {
         let mut m = *x;
@@ -199,6 +204,11 @@ impl<const D: usize> Open<D> {
     }
 }
 
+/// Whether `x` lies behind one of the open faces (in its buffer or past it).
+pub fn behind<const D: usize>(open: &[Open<D>], x: &Vector<D>) -> bool {
+    open.iter().any(|o| o.inside(x) < 0.0)
+}
+
 /// Readies the walls for the open faces: a container box that reaches an open face along its
 /// axis without a wall there reaches on through the buffer (a channel's sides line its inlet's
 /// buffer too); a container that walls an open face, or a wall particle in a buffer, is an
@@ -210,10 +220,10 @@ pub fn reach_through<const D: usize>(open: &[Open<D>], boundaries: &mut [Boundar
             if b.faces.iter().any(|f| f.axis == o.axis && f.upper == upper) {
                 return Err(Error::invalid(
                     &format!("boundaries.{}.faces", b.name),
-                    format!("(with {})", FACES[2 * o.axis + usize::from(upper)]),
+                    format!("(with {})", o.face()),
                     format!(
                         "walls face {}, where boundaries.{} is open: leave that face out of its faces",
-                        FACES[2 * o.axis + usize::from(upper)],
+                        o.face(),
                         o.name
                     ),
                 ));
@@ -237,7 +247,7 @@ pub fn check_buffers<const D: usize>(open: &[Open<D>], walls: impl Iterator<Item
         if let Some(o) = open.iter().find(|o| o.in_buffer(&x)) {
             return Err(Error::invalid(
                 &format!("boundaries.{}", o.name),
-                format!("\"{}\"", FACES[2 * o.axis + usize::from(o.inward < 0.0)]),
+                format!("\"{}\"", o.face()),
                 format!(
                     "its buffer ({} m behind the face) holds wall particles of boundaries.{owner} (one at {:?}): move that wall out of the buffer, or open another face",
                     o.depth,
@@ -269,7 +279,7 @@ mod tests {
     fn an_inlet_on_the_lower_face_drives_its_profile_inward_after_its_ramp() {
         let t = table("inlet", "-x", "velocity = { field = \"poiseuille\", amplitude = 2.0 }\nramp = 1.0");
         let o = Open::new("in", &t, &domain(), 0.1, 3, 20.0);
-        assert_eq!((o.axis, o.inward, o.at, o.depth), (0, 1.0, 0.0, 3.0 * 0.1));
+        assert_eq!((o.axis, o.inward, o.at, o.depth, o.face()), (0, 1.0, 0.0, 3.0 * 0.1, "-x"));
         let mid = Vector::<2>::new(-0.05, 0.5);
         assert_eq!(o.velocity(&mid, 1.0), Vector::<2>::new(2.0, 0.0));
         assert_eq!(

@@ -17,6 +17,7 @@ use crate::config::OpenKind;
 use crate::kernel::{Kernel, Smoothing};
 use crate::particles::Vector;
 use crate::report::OpenSummary;
+use crate::scene::open::behind;
 
 /// What an open boundary has let through (kg; per metre of depth in 2D), and an outlet's mean
 /// outflow speed at each of its stations.
@@ -31,15 +32,10 @@ pub struct OpenRecord {
     pub sampled: Vec<f64>,
 }
 
-/// A particle that enters the fluid: position, velocity, density.
-pub(super) type Arrival<const D: usize> = (Vector<D>, Vector<D>, f64);
+/// A particle that enters the fluid: position, velocity, density, mass.
+pub(super) type Arrival<const D: usize> = (Vector<D>, Vector<D>, f64, f64);
 
 impl<const D: usize> Simulation<D> {
-    /// Whether the fluid particle at `x` lies behind an open face (in a buffer or past it).
-    pub(super) fn behind_open(&self, x: &Vector<D>) -> bool {
-        self.s.open.iter().any(|o| o.inside(x) < 0.0)
-    }
-
     /// Sets the buffers' particles for an evaluation at time `t`, the fluid's pressures set:
     /// an inlet's velocity prescribed and its pressure the fluid's at the mirror image; an
     /// outlet's velocity the fluid's there and its pressure p_out + ρ₀c₀(uₙ − ūₙ).
@@ -58,7 +54,7 @@ impl<const D: usize> Simulation<D> {
         for i in 0..nf {
             let x = &p.pos[i];
             let near = open.iter().any(|o| o.inside(x) < o.depth + radius);
-            if near && open.iter().all(|o| o.inside(x) >= 0.0) {
+            if near && !behind(open, x) {
                 cells.entry(cell(x)).or_default().push(i);
             }
         }
@@ -122,7 +118,7 @@ impl<const D: usize> Simulation<D> {
             return;
         }
         for i in 0..self.s.n_fluid {
-            if self.behind_open(&self.s.particles.pos[i]) {
+            if behind(&self.s.open, &self.s.particles.pos[i]) {
                 self.acc[i] = Vector::zeros();
                 self.drho[i] = 0.0;
             }
@@ -150,7 +146,7 @@ impl<const D: usize> Simulation<D> {
                         record.mass_in += p.mass[i];
                         let mut x = p.pos[i];
                         x[o.axis] -= o.inward * o.depth;
-                        arrivals.push((x, p.vel[i], p.rho[i]));
+                        arrivals.push((x, p.vel[i], p.rho[i], p.mass[i]));
                     }
                     (OpenKind::Inlet, true, false) => {
                         record.mass_in -= p.mass[i];
@@ -177,16 +173,9 @@ impl<const D: usize> Simulation<D> {
         }
         let (nf, nr, k) = (self.s.n_fluid, self.n_real, arrivals.len());
         let eos = self.s.eos;
-        let mass = self
-            .s
-            .particles
-            .mass
-            .first()
-            .copied()
-            .unwrap_or(eos.rho0 * self.s.spacing.powi(D as i32));
         let p = &mut self.s.particles;
         p.truncate(nr);
-        for &(x, v, rho) in arrivals {
+        for &(x, v, rho, mass) in arrivals {
             p.push(crate::particles::Kind::Fluid, x, v, rho, mass, crate::particles::NO_PLANE);
             let last = p.len() - 1;
             p.p[last] = eos.pressure(rho);
@@ -232,7 +221,7 @@ impl<const D: usize> Simulation<D> {
     pub fn fluid_mass(&self) -> f64 {
         let p = &self.s.particles;
         (0..self.own_fluid())
-            .filter(|&i| !self.behind_open(&p.pos[i]))
+            .filter(|&i| !behind(&self.s.open, &p.pos[i]))
             .map(|i| p.mass[i])
             .sum()
     }
