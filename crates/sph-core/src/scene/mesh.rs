@@ -61,9 +61,6 @@ pub struct Mesh<const D: usize> {
     nodes: Vec<Node<D>>,
     /// Face indices in leaf order.
     order: Vec<u32>,
-    /// The corners and normal of each face in leaf order: a search reads the faces of nearby
-    /// leaves from nearby memory.
-    leaves: Vec<([Vector<D>; D], Vector<D>)>,
     volume: f64,
     lo: Vector<D>,
     hi: Vector<D>,
@@ -200,10 +197,6 @@ impl<const D: usize> Mesh<D> {
             }
         }
         let (nodes, order) = hierarchy(&vertices, &faces);
-        let leaves = order
-            .iter()
-            .map(|&f| (faces[f as usize].map(|v| vertices[v as usize]), normals[f as usize]))
-            .collect();
         let mut mesh = Mesh {
             vertices,
             faces,
@@ -212,7 +205,6 @@ impl<const D: usize> Mesh<D> {
             vertex_normals,
             nodes,
             order,
-            leaves,
             volume: 0.0,
             lo,
             hi,
@@ -543,8 +535,8 @@ impl<const D: usize> Mesh<D> {
             }
             if node.count > 0 {
                 for at in node.start as usize..(node.start + node.count) as usize {
-                    let (f, (corners, normal)) = (self.order[at] as usize, &self.leaves[at]);
-                    let (d2, feature) = closest(corners, normal, x);
+                    let f = self.order[at] as usize;
+                    let (d2, feature) = closest(&self.corners(f), &self.normals[f], x);
                     if d2 < best.0 || (d2 == best.0 && f < best.1) {
                         best = (d2, f, feature);
                     }
